@@ -1,0 +1,17 @@
+# One static library per pipeline step; dependencies point one way:
+# common <- io <- classify <- gradient <- stack <- shading <- render <- image
+function(exshade_library name)
+  cmake_parse_arguments(A "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(exshade_${name} STATIC ${A_SOURCES})
+  target_include_directories(exshade_${name} PUBLIC ${PROJECT_SOURCE_DIR}/lib ${PROJECT_SOURCE_DIR})
+  target_link_libraries(exshade_${name} PUBLIC ${A_DEPS})
+  target_compile_definitions(exshade_${name} PUBLIC EXSHADE_VERSION="${PROJECT_VERSION}")
+endfunction()
+
+exshade_library(common SOURCES common/parse.cpp common/progress.cpp DEPS Threads::Threads)
+exshade_library(io SOURCES io/volume.cpp io/formats.cpp
+                DEPS exshade_common OpenVDB::openvdb TBB::tbb exshade_nifti exshade_teem)
+exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
+exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_common OpenVDB::openvdb)
+exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepare.cpp
+                DEPS exshade_classify exshade_gradient)

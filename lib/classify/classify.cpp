@@ -1,0 +1,198 @@
+#include "classify/classify.h"
+#include "common/error.h"
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tree/LeafManager.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <cmath>
+#include <mutex>
+#include <sstream>
+#include <vector>
+
+namespace exshade::classify {
+
+using namespace openvdb;
+
+namespace {
+
+constexpr int kBins = 4096;
+
+struct Histogram {
+    double lo, hi;
+    std::vector<double> counts = std::vector<double>(kBins, 0.0);
+    int bin(double v) const
+    {
+        if (hi <= lo) return 0;
+        return std::clamp(int((v - lo) / (hi - lo) * kBins), 0, kBins - 1);
+    }
+    double centre(int b) const { return lo + (b + 0.5) / kBins * (hi - lo); }
+    double percentile(double p) const
+    {
+        double total = 0;
+        for (double c : counts) total += c;
+        if (total <= 0) return lo;
+        const double target = p / 100.0 * total;
+        double acc = 0;
+        for (int b = 0; b < kBins; ++b) {
+            acc += counts[b];
+            if (acc >= target) return centre(b);
+        }
+        return hi;
+    }
+    double otsu() const
+    {
+        double total = 0, sum = 0;
+        for (int b = 0; b < kBins; ++b) { total += counts[b]; sum += counts[b] * centre(b); }
+        double wB = 0, sumB = 0, best = -1, thr = lo;
+        for (int b = 0; b < kBins - 1; ++b) {
+            wB += counts[b];
+            if (wB <= 0) continue;
+            const double wF = total - wB;
+            if (wF <= 0) break;
+            sumB += counts[b] * centre(b);
+            const double mB = sumB / wB, mF = (sum - sumB) / wF;
+            const double between = wB * wF * (mB - mF) * (mB - mF);
+            if (between > best) { best = between; thr = lo + (b + 1.0) / kBins * (hi - lo); }
+        }
+        return thr;
+    }
+};
+
+/// Histogram of the grid's active values, plus `extra` voxels at the background value (the
+/// inactive part of a dense data box).
+template<typename Pred>
+Histogram histogram(const FloatGrid& grid, double lo, double hi, double extra, Pred keep)
+{
+    Histogram h{lo, hi};
+    tree::LeafManager<const FloatTree> leaves(grid.tree());
+    tbb::enumerable_thread_specific<std::vector<double>> local(std::vector<double>(kBins, 0.0));
+    leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t) {
+        auto& c = local.local();
+        for (auto it = leaf.cbeginValueOn(); it; ++it)
+            if (keep(*it)) c[h.bin(*it)] += 1.0;
+    });
+    for (const auto& c : local)
+        for (int b = 0; b < kBins; ++b) h.counts[b] += c[b];
+    for (auto it = grid.tree().cbeginValueOn(); it; ++it)
+        if (it.isTileValue() && keep(*it)) h.counts[h.bin(*it)] += double(it.getVoxelCount());
+    if (extra > 0 && keep(grid.background())) h.counts[h.bin(grid.background())] += extra;
+    return h;
+}
+
+} // namespace
+
+Result classify(const io::Volume& volume, const Options& options)
+{
+    const FloatGrid& src = *volume.density;
+    Result r;
+    // Value range over the data.
+    float vmin, vmax;
+    {
+        vmin = src.background();
+        vmax = src.background();
+        bool any = volume.dataBox.has_value();
+        for (auto it = src.tree().cbeginValueOn(); it; ++it) {
+            if (!it.isTileValue()) continue;
+            if (!any) { vmin = vmax = *it; any = true; }
+            vmin = std::min(vmin, *it); vmax = std::max(vmax, *it);
+        }
+        tree::LeafManager<const FloatTree> leaves(src.tree());
+        std::mutex m;
+        leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t) {
+            float lo = INFINITY, hi = -INFINITY;
+            for (auto it = leaf.cbeginValueOn(); it; ++it) { lo = std::min(lo, *it); hi = std::max(hi, *it); }
+            std::lock_guard<std::mutex> g(m);
+            if (!any) { vmin = lo; vmax = hi; any = true; }
+            vmin = std::min(vmin, lo); vmax = std::max(vmax, hi);
+        });
+    }
+    r.stats.min = vmin;
+    r.stats.max = vmax;
+    double inactiveInBox = 0;
+    if (volume.dataBox)
+        inactiveInBox = double(volume.dataBox->volume()) - double(src.activeVoxelCount());
+    const auto all = histogram(src, vmin, vmax, inactiveInBox, [](float) { return true; });
+    r.stats.otsu = all.otsu();
+
+    if (options.range) {
+        r.lo = (*options.range)[0];
+        r.hi = (*options.range)[1];
+        r.rule = "--range";
+    } else if (options.threshold) {
+        r.lo = *options.threshold;
+        r.hi = INFINITY;
+        r.rule = "--threshold";
+    } else {
+        r.lo = vmin + 0.5 * (r.stats.otsu - vmin);
+        if (!(r.lo > vmin)) r.lo = std::nextafter(float(vmin), INFINITY);
+        r.hi = INFINITY;
+        r.rule = "default: halfway from the minimum to Otsu's threshold";
+    }
+    const float lo = float(r.lo), hi = float(r.hi);
+    auto inRange = [lo, hi](float v) { return v >= lo && v <= hi; };
+
+    // V: the visible voxels.
+    r.visible = MaskGrid::create(false);
+    r.visible->setTransform(src.transform().copy());
+    {
+        MaskTree& vt = r.visible->tree();
+        tree::LeafManager<const FloatTree> leaves(src.tree());
+        std::vector<MaskTree::LeafNodeType*> made(leaves.leafCount(), nullptr);
+        leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t i) {
+            auto* m = new MaskTree::LeafNodeType(leaf.origin(), false);
+            bool any = false;
+            for (auto it = leaf.cbeginValueOn(); it; ++it)
+                if (inRange(*it)) { m->setValueOn(it.pos()); any = true; }
+            if (any) made[i] = m; else delete m;
+        });
+        for (auto* m : made)
+            if (m) vt.addLeaf(m);
+        for (auto it = src.tree().cbeginValueOn(); it; ++it)
+            if (it.isTileValue() && inRange(*it)) {
+                CoordBBox b; it.getBoundingBox(b);
+                vt.sparseFill(b, true, true);
+            }
+        if (!volume.dataBox && inRange(src.background()))
+            throw FileError(volume.source, "the background value " + std::to_string(src.background()) +
+                                               " is inside the visible range, so the visible set is unbounded; raise --threshold");
+        if (volume.dataBox && inRange(src.background())) vt.sparseFill(*volume.dataBox, true, true);
+        vt.voxelizeActiveTiles();
+    }
+    r.visibleCount = r.visible->activeVoxelCount();
+    if (r.visibleCount == 0) {
+        std::ostringstream os;
+        os << "no voxel is visible: values span [" << vmin << ", " << vmax << "] and the visible range is ["
+           << r.lo << ", " << r.hi << "]";
+        throw FileError(volume.source, os.str());
+    }
+    const auto vis = histogram(src, vmin, vmax, volume.dataBox && inRange(src.background()) ? inactiveInBox : 0, inRange);
+    r.stats.p01 = vis.percentile(1);
+    r.stats.p50 = vis.percentile(50);
+    r.stats.p99 = vis.percentile(99);
+
+    // N and D by dilation (26-neighbourhood), clipped to the data box.
+    r.normals = r.visible->deepCopy();
+    tools::dilateActiveValues(r.normals->tree(), 1, tools::NN_FACE_EDGE_VERTEX, tools::EXPAND_TILES);
+    if (volume.dataBox) r.normals->tree().clip(*volume.dataBox);
+    auto storedMask = r.normals->deepCopy();
+    tools::dilateActiveValues(storedMask->tree(), std::max(1, options.estimatorRadius),
+                              tools::NN_FACE_EDGE_VERTEX, tools::EXPAND_TILES);
+    if (volume.dataBox) storedMask->tree().clip(*volume.dataBox);
+
+    r.density = FloatGrid::create(src.background());
+    r.density->setTransform(src.transform().copy());
+    r.density->setName("density");
+    r.density->setGridClass(GRID_FOG_VOLUME);
+    r.density->tree().topologyUnion(storedMask->tree());
+    r.density->tree().voxelizeActiveTiles();
+    {
+        tree::LeafManager<FloatTree> leaves(r.density->tree());
+        leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+            auto acc = src.getConstAccessor();
+            for (Index i = 0; i < leaf.SIZE; ++i) leaf.setValueOnly(i, acc.getValue(leaf.offsetToGlobalCoord(i)));
+        });
+    }
+    return r;
+}
+
+} // namespace exshade::classify

@@ -1,0 +1,253 @@
+// NIfTI-1 (libnifti2's niftiio), NRRD (teem) and raw readers. Each fills a dense x-fastest float
+// array and hands it to gridFromDense.
+#include "io/volume.h"
+#include "common/error.h"
+#include <nifti1_io.h>
+#include <teem/nrrd.h>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <sys/stat.h>
+#include <vector>
+
+namespace exshade::io {
+
+namespace {
+
+template<typename T>
+void convert(const void* src, size_t n, float* dst, double slope, double inter)
+{
+    const T* s = static_cast<const T*>(src);
+    if (slope == 1.0 && inter == 0.0)
+        for (size_t i = 0; i < n; ++i) dst[i] = float(s[i]);
+    else
+        for (size_t i = 0; i < n; ++i) dst[i] = float(double(s[i]) * slope + inter);
+}
+
+void checkDims(const std::string& path, const std::array<int, 3>& dims)
+{
+    for (int d : dims)
+        if (d < 1 || d > 65536)
+            throw FileError(path, "dimension " + std::to_string(d) + " is out of range [1, 65536]");
+    const double n = double(dims[0]) * dims[1] * dims[2];
+    if (n > 4.0e9)
+        throw FileError(path, "volume of " + std::to_string(size_t(n)) + " voxels is too large (limit 4e9)");
+}
+
+std::string oneLine(std::string s)
+{
+    for (char& c : s)
+        if (c == '\n' || c == '\t') c = ' ';
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    const auto first = s.find_first_not_of(' ');
+    return first == std::string::npos ? "" : s.substr(first);
+}
+
+bool fileReadable(const std::string& path)
+{
+    struct stat st;
+    return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+} // namespace
+
+Volume readNifti(const std::string& path)
+{
+    if (!fileReadable(path)) throw FileError(path, "cannot open (no such file)");
+    nifti_set_debug_level(0);
+    std::unique_ptr<nifti_image, void (*)(nifti_image*)> nim(nifti_image_read(path.c_str(), 0), nifti_image_free);
+    if (!nim) throw FileError(path, "not a readable NIfTI-1 file (bad or missing header)");
+    if (nim->nx < 1 || nim->ny < 1 || nim->nz < 1 || (nim->ndim > 3 && nim->nt > 1))
+        throw FileError(path, "is not a 3D scalar volume (dim " + std::to_string(nim->ndim) + ", " +
+                                  std::to_string(nim->nx) + "x" + std::to_string(nim->ny) + "x" +
+                                  std::to_string(nim->nz) + "x" + std::to_string(nim->nt) + ")");
+    const std::array<int, 3> dims{int(nim->nx), int(nim->ny), int(nim->nz)};
+    checkDims(path, dims);
+    switch (nim->datatype) {
+    case DT_UINT8: case DT_INT8: case DT_INT16: case DT_UINT16: case DT_INT32: case DT_UINT32:
+    case DT_FLOAT32: case DT_FLOAT64: case DT_INT64: case DT_UINT64: break;
+    default:
+        throw FileError(path, std::string("unsupported NIfTI voxel type ") +
+                                  nifti_datatype_string(nim->datatype));
+    }
+    if (nifti_image_load(nim.get()) != 0 || !nim->data)
+        throw FileError(path, "truncated or unreadable voxel data");
+    double slope = nim->scl_slope, inter = nim->scl_inter;
+    if (!(std::isfinite(slope) && slope != 0.0)) { slope = 1.0; inter = 0.0; }
+    if (!std::isfinite(inter)) inter = 0.0;
+    const size_t n = size_t(dims[0]) * dims[1] * dims[2];
+    std::vector<float> values(n);
+    switch (nim->datatype) {
+    case DT_UINT8: convert<uint8_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_INT8: convert<int8_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_INT16: convert<int16_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_UINT16: convert<uint16_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_INT32: convert<int32_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_UINT32: convert<uint32_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_INT64: convert<int64_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_UINT64: convert<uint64_t>(nim->data, n, values.data(), slope, inter); break;
+    case DT_FLOAT32: convert<float>(nim->data, n, values.data(), slope, inter); break;
+    case DT_FLOAT64: convert<double>(nim->data, n, values.data(), slope, inter); break;
+    }
+    std::array<double, 3> spacing{std::fabs(nim->dx), std::fabs(nim->dy), std::fabs(nim->dz)};
+    for (double& s : spacing)
+        if (!(std::isfinite(s) && s > 0.0)) s = 1.0;
+    nim.reset();
+    Volume v;
+    v.density = gridFromDense(values.data(), dims, spacing, path);
+    v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
+    v.source = path;
+    v.format = "nifti";
+    v.up = {0.0, 0.0, 1.0};
+    return v;
+}
+
+Volume readNrrd(const std::string& path)
+{
+    if (!fileReadable(path)) throw FileError(path, "cannot open (no such file)");
+    std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nrrd(nrrdNew(), nrrdNuke);
+    if (nrrdLoad(nrrd.get(), path.c_str(), nullptr)) {
+        char* err = biffGetDone(NRRD);
+        std::string msg = err ? oneLine(err) : "unknown error";
+        free(err);
+        // teem's messages are a chain "[nrrd] fn: what"; keep the last, innermost reason.
+        const auto pos = msg.rfind("[nrrd]");
+        if (pos != std::string::npos && pos > 0) msg = oneLine(msg.substr(pos + 6));
+        throw FileError(path, "not a readable NRRD file: " + msg);
+    }
+    if (nrrd->dim != 3)
+        throw FileError(path, "is not a 3D scalar volume (NRRD dimension " + std::to_string(nrrd->dim) + ")");
+    const std::array<int, 3> dims{int(nrrd->axis[0].size), int(nrrd->axis[1].size), int(nrrd->axis[2].size)};
+    checkDims(path, dims);
+    const size_t n = size_t(dims[0]) * dims[1] * dims[2];
+    std::vector<float> values(n);
+    switch (nrrd->type) {
+    case nrrdTypeChar: convert<int8_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeUChar: convert<uint8_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeShort: convert<int16_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeUShort: convert<uint16_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeInt: convert<int32_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeUInt: convert<uint32_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeLLong: convert<int64_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeULLong: convert<uint64_t>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeFloat: convert<float>(nrrd->data, n, values.data(), 1, 0); break;
+    case nrrdTypeDouble: convert<double>(nrrd->data, n, values.data(), 1, 0); break;
+    default: throw FileError(path, "unsupported NRRD type " + std::to_string(nrrd->type));
+    }
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};
+    for (unsigned a = 0; a < 3; ++a) {
+        double s = AIR_NAN, dir[NRRD_SPACE_DIM_MAX];
+        const int status = nrrdSpacingCalculate(nrrd.get(), a, &s, dir);
+        if (status == nrrdSpacingStatusDirection || status == nrrdSpacingStatusScalarNoSpace ||
+            status == nrrdSpacingStatusScalarWithSpace)
+            if (std::isfinite(s) && s > 0.0) spacing[a] = s;
+    }
+    Volume v;
+    v.density = gridFromDense(values.data(), dims, spacing, path);
+    v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
+    v.source = path;
+    v.format = "nrrd";
+    return v;
+}
+
+Volume readRaw(const std::string& path, const ImportOptions& options)
+{
+    const auto dims = *options.dims;
+    checkDims(path, dims);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
+    in.seekg(0, std::ios::end);
+    const uint64_t fileSize = uint64_t(in.tellg());
+    const size_t n = size_t(dims[0]) * dims[1] * dims[2];
+    const size_t esize = rawTypeSize(options.type);
+    const uint64_t need = options.offset + uint64_t(n) * esize;
+    if (fileSize != need) {
+        std::ostringstream os;
+        os << "file is " << fileSize << " bytes, but --offset " << options.offset << " + dims "
+           << dims[0] << "x" << dims[1] << "x" << dims[2] << " x " << esize << " byte(s) needs " << need;
+        throw FileError(path, os.str());
+    }
+    std::vector<char> bytes(n * esize);
+    in.seekg(std::streamoff(options.offset));
+    in.read(bytes.data(), std::streamsize(bytes.size()));
+    if (!in) throw FileError(path, "read failed (truncated?)");
+    const bool hostBig = [] { const uint16_t x = 1; return *reinterpret_cast<const uint8_t*>(&x) == 0; }();
+    if (esize > 1 && options.bigEndian != hostBig)
+        for (size_t i = 0; i < n; ++i) std::reverse(bytes.begin() + i * esize, bytes.begin() + (i + 1) * esize);
+    std::vector<float> values(n);
+    switch (options.type) {
+    case RawType::U8: convert<uint8_t>(bytes.data(), n, values.data(), 1, 0); break;
+    case RawType::I8: convert<int8_t>(bytes.data(), n, values.data(), 1, 0); break;
+    case RawType::U16: convert<uint16_t>(bytes.data(), n, values.data(), 1, 0); break;
+    case RawType::I16: convert<int16_t>(bytes.data(), n, values.data(), 1, 0); break;
+    case RawType::U32: convert<uint32_t>(bytes.data(), n, values.data(), 1, 0); break;
+    case RawType::I32: convert<int32_t>(bytes.data(), n, values.data(), 1, 0); break;
+    case RawType::F32: convert<float>(bytes.data(), n, values.data(), 1, 0); break;
+    case RawType::F64: convert<double>(bytes.data(), n, values.data(), 1, 0); break;
+    }
+    bytes.clear();
+    bytes.shrink_to_fit();
+    Volume v;
+    v.density = gridFromDense(values.data(), dims, options.spacing, path);
+    v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
+    v.source = path;
+    v.format = "raw";
+    return v;
+}
+
+void writeDense(const std::string& path, const openvdb::FloatGrid& grid, const openvdb::CoordBBox& box,
+                const std::string& format)
+{
+    const auto dim = box.dim();
+    std::vector<float> values(size_t(dim[0]) * dim[1] * dim[2]);
+    auto acc = grid.getConstAccessor();
+    size_t n = 0;
+    for (int k = box.min()[2]; k <= box.max()[2]; ++k)
+        for (int j = box.min()[1]; j <= box.max()[1]; ++j)
+            for (int i = box.min()[0]; i <= box.max()[0]; ++i) values[n++] = acc.getValue(openvdb::Coord(i, j, k));
+    const auto vs = grid.voxelSize();
+    if (format == "raw") {
+        std::ofstream out(path, std::ios::binary);
+        out.write(reinterpret_cast<const char*>(values.data()), std::streamsize(values.size() * sizeof(float)));
+        if (!out) throw FileError(path, "cannot write");
+    } else if (format == "nii") {
+        const int dims[8] = {3, dim[0], dim[1], dim[2], 1, 1, 1, 1};
+        nifti_image* nim = nifti_make_new_nim(dims, DT_FLOAT32, 0);
+        if (!nim) throw FileError(path, "cannot make a NIfTI header");
+        nim->dx = nim->pixdim[1] = float(vs[0]);
+        nim->dy = nim->pixdim[2] = float(vs[1]);
+        nim->dz = nim->pixdim[3] = float(vs[2]);
+        nim->data = values.data();
+        if (nifti_set_filenames(nim, path.c_str(), 0, 1) != 0) {
+            nim->data = nullptr;
+            nifti_image_free(nim);
+            throw FileError(path, "not a NIfTI file name");
+        }
+        nifti_image_write(nim);
+        nim->data = nullptr;
+        nifti_image_free(nim);
+        if (!fileReadable(path)) throw FileError(path, "cannot write");
+    } else if (format == "nrrd") {
+        std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nrrd(nrrdNew(), nrrdNix);
+        if (nrrdWrap_va(nrrd.get(), values.data(), nrrdTypeFloat, 3, size_t(dim[0]), size_t(dim[1]), size_t(dim[2])))
+            throw FileError(path, "cannot wrap data as NRRD");
+        nrrdAxisInfoSet_va(nrrd.get(), nrrdAxisInfoSpacing, vs[0], vs[1], vs[2]);
+        NrrdIoState* nio = nrrdIoStateNew();
+        nio->encoding = nrrdEncodingGzip;
+        const int err = nrrdSave(path.c_str(), nrrd.get(), nio);
+        nrrdIoStateNix(nio);
+        if (err) {
+            char* e = biffGetDone(NRRD);
+            const std::string msg = e ? oneLine(e) : "unknown error";
+            free(e);
+            throw FileError(path, "cannot write NRRD: " + msg);
+        }
+    } else {
+        throw UsageError("unknown dense format '" + format + "' (nii|nrrd|raw)");
+    }
+}
+
+} // namespace exshade::io

@@ -1,0 +1,203 @@
+#include "io/volume.h"
+#include "common/error.h"
+#include <openvdb/tools/Dense.h>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tree/LeafManager.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/blocked_range.h>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace exshade::io {
+
+namespace {
+bool endsWith(const std::string& s, const std::string& suffix)
+{
+    if (s.size() < suffix.size()) return false;
+    return std::equal(suffix.rbegin(), suffix.rend(), s.rbegin(),
+                      [](char a, char b) { return std::tolower(a) == std::tolower(b); });
+}
+} // namespace
+
+openvdb::math::Transform::Ptr spacingTransform(double sx, double sy, double sz)
+{
+    auto xf = openvdb::math::Transform::createLinearTransform(1.0);
+    xf->preScale(openvdb::Vec3d(sx, sy, sz));
+    return xf;
+}
+
+RawType parseRawType(const std::string& name)
+{
+    if (name == "u8") return RawType::U8;
+    if (name == "i8") return RawType::I8;
+    if (name == "u16") return RawType::U16;
+    if (name == "i16") return RawType::I16;
+    if (name == "u32") return RawType::U32;
+    if (name == "i32") return RawType::I32;
+    if (name == "f32") return RawType::F32;
+    if (name == "f64") return RawType::F64;
+    throw UsageError("--type: unknown voxel type '" + name + "' (u8|i8|u16|i16|u32|i32|f32|f64)");
+}
+
+size_t rawTypeSize(RawType t)
+{
+    switch (t) {
+    case RawType::U8: case RawType::I8: return 1;
+    case RawType::U16: case RawType::I16: return 2;
+    case RawType::U32: case RawType::I32: case RawType::F32: return 4;
+    case RawType::F64: return 8;
+    }
+    return 1;
+}
+
+openvdb::FloatGrid::Ptr gridFromDense(const float* values, const std::array<int, 3>& dims,
+                                      const std::array<double, 3>& spacing,
+                                      const std::string& source)
+{
+    const size_t n = size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]);
+    struct MinMax { float lo = INFINITY, hi = -INFINITY; size_t bad = 0; };
+    const MinMax mm = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, n, 1 << 16), MinMax{},
+        [&](const tbb::blocked_range<size_t>& r, MinMax m) {
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+                const float v = values[i];
+                if (!std::isfinite(v)) { ++m.bad; continue; }
+                m.lo = std::min(m.lo, v);
+                m.hi = std::max(m.hi, v);
+            }
+            return m;
+        },
+        [](MinMax a, const MinMax& b) {
+            a.lo = std::min(a.lo, b.lo); a.hi = std::max(a.hi, b.hi); a.bad += b.bad; return a;
+        });
+    if (mm.bad) {
+        std::ostringstream os;
+        os << mm.bad << " voxel(s) are NaN or Inf; exshade needs finite values";
+        throw FileError(source, os.str());
+    }
+    const openvdb::CoordBBox box(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
+    openvdb::tools::Dense<const float, openvdb::tools::LayoutXYZ> dense(box, values);
+    auto grid = openvdb::FloatGrid::create(mm.lo);
+    openvdb::tools::copyFromDense(dense, *grid, /*tolerance=*/0.0f);
+    grid->setTransform(spacingTransform(spacing[0], spacing[1], spacing[2]));
+    grid->setName("density");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    return grid;
+}
+
+Volume readVdb(const std::string& path, const std::string& gridName)
+{
+    openvdb::GridPtrVecPtr grids;
+    try {
+        openvdb::io::File file(path);
+        file.open(/*delayLoad=*/false);
+        grids = file.getGrids();
+        file.close();
+    } catch (const std::exception& e) {
+        throw FileError(path, std::string("cannot read as OpenVDB: ") + e.what());
+    }
+    openvdb::GridBase::Ptr chosen;
+    std::string names;
+    for (const auto& g : *grids) {
+        names += (names.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ")";
+        if (gridName.empty() ? (!chosen && g->isType<openvdb::FloatGrid>()) : g->getName() == gridName)
+            if (!chosen) chosen = g;
+    }
+    if (!chosen) {
+        if (gridName.empty())
+            throw FileError(path, "holds no float grid (grids: " + (names.empty() ? "none" : names) + ")");
+        throw FileError(path, "has no grid named '" + gridName + "' (grids: " + (names.empty() ? "none" : names) + ")");
+    }
+    auto grid = openvdb::GridBase::grid<openvdb::FloatGrid>(chosen);
+    if (!grid)
+        throw FileError(path, "grid '" + chosen->getName() + "' is of type " + chosen->valueType() +
+                                  ", not a float grid");
+    if (!grid->transform().isLinear())
+        throw FileError(path, "grid '" + grid->getName() + "' has a non-linear transform, which exshade does not support");
+    // NaN / Inf anywhere in the active values (or the background) is refused.
+    if (!std::isfinite(grid->background()))
+        throw FileError(path, "grid '" + grid->getName() + "' has a non-finite background");
+    size_t bad = 0;
+    for (auto it = grid->cbeginValueOn(); it; ++it)
+        if (!std::isfinite(*it)) ++bad;
+    if (bad)
+        throw FileError(path, "grid '" + grid->getName() + "': " + std::to_string(bad) +
+                                  " active value(s) are NaN or Inf; exshade needs finite values");
+    if (grid->getGridClass() == openvdb::GRID_LEVEL_SET) {
+        grid = grid->deepCopy();
+        openvdb::tools::sdfToFogVolume(*grid);
+    } else {
+        grid = grid->deepCopy();
+    }
+    grid->setName("density");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    Volume v;
+    v.density = grid;
+    v.source = path;
+    v.format = "vdb";
+    return v;
+}
+
+Volume importVolume(const std::string& path, const ImportOptions& options)
+{
+    Volume v;
+    if (endsWith(path, ".vdb")) v = readVdb(path, options.grid);
+    else if (options.dims) v = readRaw(path, options);
+    else if (endsWith(path, ".nii") || endsWith(path, ".nii.gz")) v = readNifti(path);
+    else if (endsWith(path, ".nrrd") || endsWith(path, ".nhdr")) v = readNrrd(path);
+    else
+        throw FileError(path, "unknown format: expected .vdb, .nii, .nii.gz, .nrrd, .nhdr, or raw with --dims");
+    if (options.spacingGiven) {
+        if (v.format == "vdb")
+            throw UsageError("--spacing applies to raw, NIfTI and NRRD input, not to .vdb (its transform is kept)");
+        v.density->setTransform(spacingTransform(options.spacing[0], options.spacing[1], options.spacing[2]));
+    }
+    if (v.density->activeVoxelCount() == 0 && v.density->background() == 0.0f)
+        throw FileError(path, "holds no voxel with a value above the background");
+    applyValueTransform(v, options);
+    return v;
+}
+
+void applyValueTransform(Volume& volume, const ImportOptions& options)
+{
+    if (!options.window && !options.percentiles) return;
+    auto& grid = *volume.density;
+    double lo, hi;
+    std::ostringstream note;
+    if (options.window) {
+        lo = (*options.window)[0];
+        hi = (*options.window)[1];
+        note << "window " << lo << "," << hi;
+    } else {
+        std::vector<float> vals;
+        vals.reserve(grid.activeVoxelCount());
+        for (auto it = grid.cbeginValueOn(); it; ++it) {
+            const auto count = it.getVoxelCount();
+            for (openvdb::Index64 i = 0; i < count; ++i) vals.push_back(*it);
+        }
+        if (vals.empty()) throw FileError(volume.source, "no active voxels to take percentiles of");
+        auto pick = [&](double p) {
+            const size_t k = std::min(vals.size() - 1, size_t(p / 100.0 * double(vals.size() - 1) + 0.5));
+            std::nth_element(vals.begin(), vals.begin() + k, vals.end());
+            return double(vals[k]);
+        };
+        lo = pick((*options.percentiles)[0]);
+        hi = pick((*options.percentiles)[1]);
+        note << "percentile " << (*options.percentiles)[0] << "," << (*options.percentiles)[1]
+             << " -> " << lo << "," << hi;
+    }
+    if (!(hi > lo)) throw UsageError("value window is empty: " + note.str());
+    const float flo = float(lo), scale = float(1.0 / (hi - lo));
+    auto map = [&](float v) { return std::clamp((v - flo) * scale, 0.0f, 1.0f); };
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+        for (auto* p = leaf.buffer().data(), *e = p + leaf.SIZE; p != e; ++p) *p = map(*p);
+    });
+    for (auto it = grid.tree().beginValueAll(); it; ++it)
+        if (!it.isVoxelValue()) it.setValue(map(*it));
+    grid.tree().root().setBackground(map(grid.background()), /*updateChildNodes=*/false);
+    volume.valueTransform = note.str();
+}
+
+} // namespace exshade::io

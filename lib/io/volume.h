@@ -1,0 +1,76 @@
+// exshade/io/volume.h — import of scalar volumes (OpenVDB, NIfTI-1, NRRD, raw) as a float grid.
+// Contract: the result is a FloatGrid named "density", class fog volume, whose world transform
+// carries the voxel spacing (anisotropic spacing survives); values keep their units unless a
+// window or percentile normalization was asked for, and that is recorded. Throws FileError naming
+// the file for anything unreadable, truncated, of the wrong type or holding NaN/Inf voxels.
+// Not thread-safe per call only in that it writes nothing shared: calls may run concurrently.
+#pragma once
+#include <openvdb/openvdb.h>
+#include <array>
+#include <optional>
+#include <string>
+
+namespace exshade::io {
+
+enum class RawType { U8, I8, U16, I16, U32, I32, F32, F64 };
+
+/// Parameters of a headerless ("raw") file, and the import options common to every format.
+struct ImportOptions {
+    std::string grid;                       ///< .vdb: the float grid to read (empty: the first)
+    // raw files
+    std::optional<std::array<int, 3>> dims; ///< raw: X,Y,Z, x fastest
+    RawType type = RawType::U8;
+    uint64_t offset = 0;                    ///< raw: bytes to skip (a header)
+    bool bigEndian = false;
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};
+    bool spacingGiven = false;              ///< overrides a format's own spacing when set
+    // value transforms
+    std::optional<std::array<double, 2>> window;     ///< map [LO,HI] to [0,1], clamped
+    std::optional<std::array<double, 2>> percentiles; ///< map [pLO,pHI] percentiles to [0,1]
+};
+
+/// What an importer produced.
+struct Volume {
+    openvdb::FloatGrid::Ptr density;
+    /// For dense formats, the index box that holds samples: outside it there is no data and
+    /// estimators clamp to its edge. Empty for .vdb input, whose background is part of the field.
+    std::optional<openvdb::CoordBBox> dataBox;
+    std::string source;        ///< the path read
+    std::string format;        ///< "vdb", "nifti", "nrrd", "raw"
+    std::string valueTransform = "none"; ///< "none", "window LO,HI", "percentile P,Q -> LO,HI"
+    /// The world axis that points "up" for a viewer: +z for NIfTI (RAS: superior), +y otherwise.
+    std::array<double, 3> up{0.0, 1.0, 0.0};
+};
+
+/// Imports any supported file, choosing the format by extension (.vdb, .nii, .nii.gz, .nrrd,
+/// .nhdr, anything else with options.dims as raw).
+Volume importVolume(const std::string& path, const ImportOptions& options);
+
+Volume readVdb(const std::string& path, const std::string& gridName);
+Volume readNifti(const std::string& path);
+Volume readNrrd(const std::string& path);
+Volume readRaw(const std::string& path, const ImportOptions& options);
+
+RawType parseRawType(const std::string& name); ///< u8|i8|u16|i16|u32|i32|f32|f64; UsageError
+size_t rawTypeSize(RawType t);
+
+/// Builds a fog-volume grid from a dense x-fastest float array of dims[0]*dims[1]*dims[2]
+/// values. Voxels equal to the background (the array's minimum) are inactive.
+/// Throws FileError(source, ...) on NaN or Inf.
+openvdb::FloatGrid::Ptr gridFromDense(const float* values, const std::array<int, 3>& dims,
+                                      const std::array<double, 3>& spacing,
+                                      const std::string& source);
+
+/// Writes the grid's values over `box` as a dense float32 file: format "nii" (NIfTI-1, gzip when
+/// the path ends in .gz), "nrrd" (gzip encoding) or "raw" (little-endian, no header). Used by the
+/// scene generator and the tests; spacing comes from the grid's voxel size.
+void writeDense(const std::string& path, const openvdb::FloatGrid& grid, const openvdb::CoordBBox& box,
+                const std::string& format);
+
+/// A linear transform whose voxel i maps to world (i_x sx, i_y sy, i_z sz).
+openvdb::math::Transform::Ptr spacingTransform(double sx, double sy, double sz);
+
+/// Applies options.window / options.percentiles to the active values in place, and records it.
+void applyValueTransform(Volume& volume, const ImportOptions& options);
+
+} // namespace exshade::io

@@ -1,0 +1,86 @@
+#include "stack/prepare.h"
+#include "common/error.h"
+#include "common/progress.h"
+#include <cmath>
+
+namespace exshade::stack {
+
+void PrepOptions::validate() const
+{
+    smooth.validate();
+    if (threads < 0 || threads > 1024) throw UsageError("--threads must be in [0, 1024]");
+    if (classify.range && !((*classify.range)[0] <= (*classify.range)[1]))
+        throw UsageError("--range: LO must not exceed HI");
+}
+
+PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
+{
+    o.validate();
+    PrepResult r;
+    Timer t;
+    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds()}); t.reset(); };
+
+    auto copts = o.classify;
+    copts.estimatorRadius = gradient::estimatorRadius(o.estimator);
+    r.classification = classify::classify(volume, copts);
+    const auto& c = r.classification;
+    lap("classify");
+
+    auto grad = gradient::estimate(*c.density, *c.normals, volume.dataBox, o.estimator);
+    lap("gradient " + gradient::estimatorName(o.estimator));
+
+    const double minSpacing = c.density->voxelSize()[0] < c.density->voxelSize()[1]
+                                  ? std::min(c.density->voxelSize()[0], c.density->voxelSize()[2])
+                                  : std::min(c.density->voxelSize()[1], c.density->voxelSize()[2]);
+    const float minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
+    auto level0 = gradient::normalize(*grad, minLength);
+    Progress bar("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
+    std::vector<openvdb::Vec3SGrid::Ptr> levels{level0};
+    for (int i = 0; i + 1 < o.smooth.levels; ++i) {
+        auto next = smoothLevel(*levels.back(), c.density.get(), o.smooth, levelStride(i));
+        next->setName("normal_level_" + std::to_string(i + 1));
+        levels.push_back(next);
+        bar.add(1);
+    }
+    bar.finish();
+    lap("smooth " + filterName(o.smooth.filter) + " x" + std::to_string(o.smooth.levels - 1));
+
+    Stack& s = r.stack;
+    s.density = c.density;
+    s.gradient = grad;
+    s.levels = levels;
+    StackInfo& in = s.info;
+    in.estimator = gradient::estimatorName(o.estimator);
+    in.filter = filterName(o.smooth.filter);
+    in.source = volume.source;
+    in.valueTransform = volume.valueTransform;
+    in.thresholdRule = c.rule;
+    in.thresholdLo = c.lo;
+    in.thresholdHi = std::isfinite(c.hi) ? c.hi : 3.4e38;
+    in.valueMin = c.stats.min;
+    in.valueMax = c.stats.max;
+    in.otsu = c.stats.otsu;
+    in.p01 = c.stats.p01;
+    in.p50 = c.stats.p50;
+    in.p99 = c.stats.p99;
+    in.sigma = o.smooth.sigma;
+    in.rangeSigma = o.smooth.rangeSigma;
+    in.densitySigma = o.smooth.densitySigma;
+    for (int i = 0; i < o.smooth.levels; ++i) in.levelSigmas.push_back(levelSigma(o.smooth, i));
+    in.up = volume.up;
+    in.half = o.half;
+    return r;
+}
+
+PrepResult prepareFile(const std::string& input, const PrepOptions& o)
+{
+    o.validate();
+    Timer t;
+    const io::Volume v = io::importVolume(input, o.import);
+    const double importSeconds = t.seconds();
+    auto r = prepare(v, o);
+    r.times.insert(r.times.begin(), StageTime{"import " + v.format, importSeconds});
+    return r;
+}
+
+} // namespace exshade::stack

@@ -1,0 +1,44 @@
+// exshade/stack/prepare.h — the whole of exshade-prep as one library call:
+// import -> classify -> estimate gradient -> smooth into levels -> (write).
+// Contract: options are validated first (UsageError); every stage's time is reported; the result
+// holds the stack in memory; writing goes through writeStack (atomic).
+#pragma once
+#include "classify/classify.h"
+#include "gradient/gradient.h"
+#include "io/volume.h"
+#include "stack/smooth.h"
+#include "stack/stack_file.h"
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace exshade::stack {
+
+struct PrepOptions {
+    io::ImportOptions import;
+    classify::Options classify;
+    gradient::Estimator estimator = gradient::Estimator::CD4;
+    SmoothOptions smooth;
+    bool half = false;
+    int threads = 0;            ///< 0: all cores
+    bool progress = false;      ///< draw progress bars on stderr
+    void validate() const;
+};
+
+struct StageTime {
+    std::string stage;
+    double seconds;
+};
+
+struct PrepResult {
+    Stack stack;
+    classify::Result classification; ///< (density moved into stack)
+    std::vector<StageTime> times;
+};
+
+/// Runs every stage on an imported volume.
+PrepResult prepare(const io::Volume& volume, const PrepOptions& options);
+/// Imports `input` and runs every stage.
+PrepResult prepareFile(const std::string& input, const PrepOptions& options);
+
+} // namespace exshade::stack

@@ -1,0 +1,180 @@
+#include "stack/smooth.h"
+#include "common/error.h"
+#include <openvdb/tree/LeafManager.h>
+#include <array>
+#include <cmath>
+#include <optional>
+
+namespace exshade::stack {
+
+using namespace openvdb;
+
+Filter parseFilter(const std::string& name)
+{
+    if (name == "gaussian") return Filter::Gaussian;
+    if (name == "bilateral") return Filter::Bilateral;
+    throw UsageError("--filter: unknown filter '" + name + "' (gaussian|bilateral)");
+}
+
+std::string filterName(Filter f) { return f == Filter::Gaussian ? "gaussian" : "bilateral"; }
+
+void SmoothOptions::validate() const
+{
+    if (levels < 1 || levels > 8) throw UsageError("--levels must be in [1, 8]");
+    if (!(sigma > 0.0 && sigma <= 2.0)) throw UsageError("--sigma must be in (0, 2] (strides of the 5-tap kernel)");
+    if (!(rangeSigma > 0.0 && rangeSigma <= 10.0)) throw UsageError("--range-sigma must be in (0, 10]");
+    if (!(densitySigma >= 0.0)) throw UsageError("--density-sigma must be >= 0");
+}
+
+double levelSigma(const SmoothOptions& o, int i)
+{
+    return o.sigma * std::sqrt((std::pow(4.0, i) - 1.0) / 3.0);
+}
+
+namespace {
+
+std::array<float, 5> spatialWeights(double sigma)
+{
+    std::array<float, 5> w;
+    for (int d = -2; d <= 2; ++d) w[d + 2] = float(std::exp(-0.5 * d * d / (sigma * sigma)));
+    return w;
+}
+
+/// The rest of one voxel's filtering: renormalize, or fall back to the centre normal.
+inline Vec3s finish(const Vec3s& sum, float weight, const Vec3s& centre)
+{
+    const float len = sum.length();
+    if (weight > 0.0f && len > 1e-3f * weight) return sum / len;
+    return centre;
+}
+
+Vec3SGrid::Ptr emptyLike(const Vec3SGrid& in)
+{
+    auto out = in.deepCopy();
+    out->setVectorType(VEC_COVARIANT_NORMALIZE);
+    return out;
+}
+
+/// One separable Gaussian pass along `axis`, masked, with the facing guard.
+Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std::array<float, 5>& w)
+{
+    auto out = emptyLike(in);
+    tree::LeafManager<Vec3STree> leaves(out->tree());
+    leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
+        auto acc = in.getConstAccessor();
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Coord c = it.getCoord();
+            const Vec3s n = acc.getValue(c);
+            Vec3s sum(0.0f);
+            float wsum = 0.0f;
+            for (int d = -2; d <= 2; ++d) {
+                Coord p = c;
+                p[axis] += d * stride;
+                Vec3s m;
+                if (!acc.probeValue(p, m)) continue;
+                if (m.dot(n) <= 0.0f && !(n == Vec3s(0.0f))) continue;
+                if (m == Vec3s(0.0f)) continue;
+                sum += w[d + 2] * m;
+                wsum += w[d + 2];
+            }
+            // intermediate passes keep magnitudes (no renormalization) so the separable product
+            // stays a weighted mean; the final pass renormalizes.
+            it.setValue(wsum > 0.0f ? sum / wsum : n);
+        }
+    });
+    return out;
+}
+
+Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, int stride)
+{
+    const auto ws = spatialWeights(o.sigma);
+    // Range weight on |n - n'|^2 = 2 (1 - n.n') for unit normals, tabulated over c = n.n' in [0, 1].
+    constexpr int kLut = 1024;
+    std::array<float, kLut + 1> rangeLut;
+    for (int i = 0; i <= kLut; ++i) {
+        const double c = double(i) / kLut;
+        rangeLut[i] = float(std::exp(-2.0 * (1.0 - c) / (2.0 * o.rangeSigma * o.rangeSigma)));
+    }
+    const bool joint = density && o.densitySigma > 0.0;
+    const float invTwoDs2 = joint ? float(1.0 / (2.0 * o.densitySigma * o.densitySigma)) : 0.0f;
+    auto out = emptyLike(in);
+    tree::LeafManager<Vec3STree> leaves(out->tree());
+    leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
+        auto acc = in.getConstAccessor();
+        std::optional<FloatGrid::ConstAccessor> dacc;
+        if (joint) dacc.emplace(density->getConstAccessor());
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Coord c = it.getCoord();
+            const Vec3s n = acc.getValue(c);
+            // a zero normal has no direction: it takes the spatial mean of its neighbours
+            const float rho = joint ? dacc->getValue(c) : 0.0f;
+            const bool hasN = !(n == Vec3s(0.0f));
+            Vec3s sum(0.0f);
+            float wsum = 0.0f;
+            for (int dz = -2; dz <= 2; ++dz)
+                for (int dy = -2; dy <= 2; ++dy) {
+                    const float wyz = ws[dz + 2] * ws[dy + 2];
+                    for (int dx = -2; dx <= 2; ++dx) {
+                        const Coord p(c[0] + dx * stride, c[1] + dy * stride, c[2] + dz * stride);
+                        Vec3s m;
+                        if (!acc.probeValue(p, m) || m == Vec3s(0.0f)) continue;
+                        float wgt = wyz * ws[dx + 2];
+                        if (hasN) {
+                            const float cosang = m.dot(n);
+                            if (cosang <= 0.0f) continue;
+                            const float f = std::min(cosang, 1.0f) * kLut;
+                            const int i0 = int(f);
+                            const float t = f - float(i0);
+                            wgt *= i0 >= kLut ? rangeLut[kLut] : rangeLut[i0] + t * (rangeLut[i0 + 1] - rangeLut[i0]);
+                        }
+                        if (joint) {
+                            const float dr = dacc->getValue(p) - rho;
+                            wgt *= std::exp(-dr * dr * invTwoDs2);
+                        }
+                        sum += wgt * m;
+                        wsum += wgt;
+                    }
+                }
+            it.setValue(finish(sum, wsum, n));
+        }
+    });
+    return out;
+}
+
+} // namespace
+
+Vec3SGrid::Ptr smoothLevel(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, int stride)
+{
+    if (o.filter == Filter::Bilateral) return bilateral(in, density, o, stride);
+    const auto w = spatialWeights(o.sigma);
+    auto x = gaussianPass(in, 0, stride, w);
+    auto y = gaussianPass(*x, 1, stride, w);
+    x.reset();
+    auto z = gaussianPass(*y, 2, stride, w);
+    // renormalize, with the fallback to the input normal where the mean cancelled
+    tree::LeafManager<Vec3STree> leaves(z->tree());
+    leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
+        auto acc = in.getConstAccessor();
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Vec3s s = *it;
+            const float len = s.length();
+            it.setValue(len > 1e-3f ? s / len : acc.getValue(it.getCoord()));
+        }
+    });
+    return z;
+}
+
+std::vector<Vec3SGrid::Ptr> buildLevels(Vec3SGrid::Ptr level0, const FloatGrid* density, const SmoothOptions& o)
+{
+    o.validate();
+    std::vector<Vec3SGrid::Ptr> levels{level0};
+    level0->setName("normal_level_0");
+    for (int i = 0; i + 1 < o.levels; ++i) {
+        auto next = smoothLevel(*levels.back(), density, o, levelStride(i));
+        next->setName("normal_level_" + std::to_string(i + 1));
+        levels.push_back(next);
+    }
+    return levels;
+}
+
+} // namespace exshade::stack

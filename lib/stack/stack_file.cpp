@@ -1,0 +1,186 @@
+#include "stack/stack_file.h"
+#include "common/error.h"
+#include <openvdb/io/File.h>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+#include <unistd.h>
+
+namespace exshade::stack {
+
+using namespace openvdb;
+
+namespace {
+
+std::string joinDoubles(const std::vector<double>& v)
+{
+    std::ostringstream os;
+    os.precision(17);
+    for (size_t i = 0; i < v.size(); ++i) os << (i ? "," : "") << v[i];
+    return os.str();
+}
+
+std::vector<double> splitDoubles(const std::string& s)
+{
+    std::vector<double> v;
+    std::stringstream ss(s);
+    std::string item;
+    while (std::getline(ss, item, ','))
+        if (!item.empty()) v.push_back(std::stod(item));
+    return v;
+}
+
+template<typename T, typename M>
+T metaOr(const MetaMap& m, const std::string& key, T fallback)
+{
+    auto p = m.getMetadata<M>(key);
+    return p ? T(p->value()) : fallback;
+}
+
+} // namespace
+
+void writeVdbAtomically(const std::string& path, const GridCPtrVec& grids, const MetaMap& meta)
+{
+    const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+    try {
+        io::File file(tmp);
+        file.setCompression(io::Archive::hasBloscCompression()
+                                ? io::COMPRESS_BLOSC | io::COMPRESS_ACTIVE_MASK
+                                : io::COMPRESS_ZIP | io::COMPRESS_ACTIVE_MASK);
+        file.write(grids, meta);
+        file.close();
+    } catch (const std::exception& e) {
+        std::remove(tmp.c_str());
+        throw FileError(path, std::string("cannot write: ") + e.what());
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        std::remove(tmp.c_str());
+        throw FileError(path, "cannot write: " + why);
+    }
+}
+
+void writeStack(const std::string& path, const Stack& s)
+{
+    const StackInfo& in = s.info;
+    MetaMap meta;
+    meta.insertMeta("exshade_format_version", Int32Metadata(in.formatVersion));
+    meta.insertMeta("exshade_estimator", StringMetadata(in.estimator));
+    meta.insertMeta("exshade_filter", StringMetadata(in.filter));
+    meta.insertMeta("exshade_levels", Int32Metadata(int(s.levels.size())));
+    meta.insertMeta("exshade_sigma", DoubleMetadata(in.sigma));
+    meta.insertMeta("exshade_range_sigma", DoubleMetadata(in.rangeSigma));
+    meta.insertMeta("exshade_density_sigma", DoubleMetadata(in.densitySigma));
+    meta.insertMeta("exshade_level_sigmas", StringMetadata(joinDoubles(in.levelSigmas)));
+    meta.insertMeta("exshade_source", StringMetadata(in.source));
+    meta.insertMeta("exshade_tool_version", StringMetadata(in.toolVersion));
+    meta.insertMeta("exshade_command_line", StringMetadata(in.commandLine));
+    meta.insertMeta("exshade_value_transform", StringMetadata(in.valueTransform));
+    meta.insertMeta("exshade_threshold_rule", StringMetadata(in.thresholdRule));
+    meta.insertMeta("exshade_threshold_lo", DoubleMetadata(in.thresholdLo));
+    meta.insertMeta("exshade_threshold_hi", DoubleMetadata(in.thresholdHi));
+    meta.insertMeta("exshade_value_min", DoubleMetadata(in.valueMin));
+    meta.insertMeta("exshade_value_max", DoubleMetadata(in.valueMax));
+    meta.insertMeta("exshade_value_otsu", DoubleMetadata(in.otsu));
+    meta.insertMeta("exshade_visible_p01", DoubleMetadata(in.p01));
+    meta.insertMeta("exshade_visible_p50", DoubleMetadata(in.p50));
+    meta.insertMeta("exshade_visible_p99", DoubleMetadata(in.p99));
+    meta.insertMeta("exshade_up", Vec3DMetadata(Vec3d(in.up[0], in.up[1], in.up[2])));
+    meta.insertMeta("exshade_half", BoolMetadata(in.half));
+
+    GridCPtrVec grids;
+    auto add = [&](GridBase::Ptr g, const std::string& what, double sigma) {
+        if (!g) throw Error("writeStack: " + what + " is missing");
+        g->setSaveFloatAsHalf(in.half);
+        g->insertMeta("exshade_grid", StringMetadata(what));
+        if (sigma >= 0) g->insertMeta("exshade_sigma", DoubleMetadata(sigma));
+        grids.push_back(g);
+    };
+    add(s.density, "density", -1);
+    add(s.gradient, "gradient " + in.estimator, -1);
+    for (size_t i = 0; i < s.levels.size(); ++i) {
+        s.levels[i]->insertMeta("exshade_filter", StringMetadata(i == 0 ? "none" : in.filter));
+        add(s.levels[i], "normal level " + std::to_string(i),
+            i < in.levelSigmas.size() ? in.levelSigmas[i] : 0.0);
+    }
+    writeVdbAtomically(path, grids, meta);
+}
+
+bool isStackFile(const std::string& path)
+{
+    try {
+        io::File file(path);
+        file.open(false);
+        auto meta = file.getMetadata();
+        file.close();
+        return meta && (*meta)["exshade_format_version"];
+    } catch (...) {
+        return false;
+    }
+}
+
+Stack readStack(const std::string& path)
+{
+    GridPtrVecPtr grids;
+    MetaMap::Ptr meta;
+    try {
+        io::File file(path);
+        file.open(false);
+        meta = file.getMetadata();
+        grids = file.getGrids();
+        file.close();
+    } catch (const std::exception& e) {
+        throw FileError(path, std::string("cannot read as OpenVDB: ") + e.what());
+    }
+    Stack s;
+    StackInfo& in = s.info;
+    if (!(*meta)["exshade_format_version"]) throw FileError(path, "is not an exshade stack (no exshade_format_version)");
+    in.formatVersion = metaOr<int, Int32Metadata>(*meta, "exshade_format_version", 0);
+    if (in.formatVersion != kFormatVersion)
+        throw FileError(path, "stack format version " + std::to_string(in.formatVersion) +
+                                  " is not supported (this exshade reads version " + std::to_string(kFormatVersion) + ")");
+    in.estimator = metaOr<std::string, StringMetadata>(*meta, "exshade_estimator", "");
+    in.filter = metaOr<std::string, StringMetadata>(*meta, "exshade_filter", "");
+    in.sigma = metaOr<double, DoubleMetadata>(*meta, "exshade_sigma", 1.0);
+    in.rangeSigma = metaOr<double, DoubleMetadata>(*meta, "exshade_range_sigma", 0.3);
+    in.densitySigma = metaOr<double, DoubleMetadata>(*meta, "exshade_density_sigma", 0.0);
+    in.levelSigmas = splitDoubles(metaOr<std::string, StringMetadata>(*meta, "exshade_level_sigmas", ""));
+    in.source = metaOr<std::string, StringMetadata>(*meta, "exshade_source", "");
+    in.toolVersion = metaOr<std::string, StringMetadata>(*meta, "exshade_tool_version", "");
+    in.commandLine = metaOr<std::string, StringMetadata>(*meta, "exshade_command_line", "");
+    in.valueTransform = metaOr<std::string, StringMetadata>(*meta, "exshade_value_transform", "none");
+    in.thresholdRule = metaOr<std::string, StringMetadata>(*meta, "exshade_threshold_rule", "");
+    in.thresholdLo = metaOr<double, DoubleMetadata>(*meta, "exshade_threshold_lo", 0);
+    in.thresholdHi = metaOr<double, DoubleMetadata>(*meta, "exshade_threshold_hi", 0);
+    in.valueMin = metaOr<double, DoubleMetadata>(*meta, "exshade_value_min", 0);
+    in.valueMax = metaOr<double, DoubleMetadata>(*meta, "exshade_value_max", 0);
+    in.otsu = metaOr<double, DoubleMetadata>(*meta, "exshade_value_otsu", 0);
+    in.p01 = metaOr<double, DoubleMetadata>(*meta, "exshade_visible_p01", 0);
+    in.p50 = metaOr<double, DoubleMetadata>(*meta, "exshade_visible_p50", 0);
+    in.p99 = metaOr<double, DoubleMetadata>(*meta, "exshade_visible_p99", 0);
+    in.half = metaOr<bool, BoolMetadata>(*meta, "exshade_half", false);
+    const Vec3d up = metaOr<Vec3d, Vec3DMetadata>(*meta, "exshade_up", Vec3d(0, 1, 0));
+    in.up = {up[0], up[1], up[2]};
+    const int nlevels = metaOr<int, Int32Metadata>(*meta, "exshade_levels", 0);
+    if (nlevels < 1) throw FileError(path, "exshade_levels is missing or < 1");
+
+    auto find = [&](const std::string& name) -> GridBase::Ptr {
+        for (auto& g : *grids)
+            if (g->getName() == name) return g;
+        throw FileError(path, "grid '" + name + "' is missing");
+    };
+    s.density = GridBase::grid<FloatGrid>(find("density"));
+    if (!s.density) throw FileError(path, "grid 'density' is not a float grid");
+    s.gradient = GridBase::grid<Vec3SGrid>(find("gradient"));
+    if (!s.gradient) throw FileError(path, "grid 'gradient' is not a Vec3s grid");
+    for (int i = 0; i < nlevels; ++i) {
+        const std::string name = "normal_level_" + std::to_string(i);
+        auto g = GridBase::grid<Vec3SGrid>(find(name));
+        if (!g) throw FileError(path, "grid '" + name + "' is not a Vec3s grid");
+        s.levels.push_back(g);
+    }
+    return s;
+}
+
+} // namespace exshade::stack

@@ -1,0 +1,45 @@
+// exshade/stack/stack_file.h — the stack file: one .vdb with density, gradient and the normal
+// levels, and exshade_* metadata (see docs/STACK_FORMAT.md).
+// Contract: writeStack writes to a temporary file beside `path` and renames it, so a failure leaves
+// no partial file; grids are Blosc-compressed (zip where Blosc is absent), and half precision on disk
+// when `half`. readStack checks that every level named by the metadata is present and of the right
+// type, and throws FileError naming the file and the missing or wrong grid.
+#pragma once
+#include <openvdb/openvdb.h>
+#include <string>
+#include <vector>
+
+namespace exshade::stack {
+
+inline constexpr int kFormatVersion = 1;
+
+/// What the stack's metadata says about how it was made.
+struct StackInfo {
+    int formatVersion = kFormatVersion;
+    std::string estimator, filter, source, toolVersion, commandLine, valueTransform = "none";
+    std::string thresholdRule;
+    double thresholdLo = 0, thresholdHi = 0;
+    double valueMin = 0, valueMax = 0, otsu = 0, p01 = 0, p50 = 0, p99 = 0;
+    double sigma = 1.0, rangeSigma = 0.3, densitySigma = 0.0;
+    std::vector<double> levelSigmas;   ///< effective spatial sigma of each level, voxels
+    std::array<double, 3> up{0.0, 1.0, 0.0};
+    bool half = false;
+};
+
+struct Stack {
+    openvdb::FloatGrid::Ptr density;
+    openvdb::Vec3SGrid::Ptr gradient;
+    std::vector<openvdb::Vec3SGrid::Ptr> levels;
+    StackInfo info;
+};
+
+void writeStack(const std::string& path, const Stack& stack);
+Stack readStack(const std::string& path);
+/// True when the file's metadata marks it as an exshade stack.
+bool isStackFile(const std::string& path);
+
+/// Writes grids and file metadata to `path` through a temporary file and rename.
+void writeVdbAtomically(const std::string& path, const openvdb::GridCPtrVec& grids,
+                        const openvdb::MetaMap& meta);
+
+} // namespace exshade::stack

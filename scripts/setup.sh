@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs every dependency of exshade from Debian's packages. Idempotent: when everything is
+# present it only runs dpkg-query (about a second) and installs nothing.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config
+  libopenvdb-dev libnanovdb-dev libopenvdb-tools libboost-iostreams-dev
+  libopenexr-dev libopenimageio-dev openimageio-tools
+  libglm-dev libtbb-dev libblosc-dev zlib1g-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libnifti2-dev libteem-dev
+  mricron-data libvolpack1-dev
+  python3-matplotlib
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$p")
+done
+
+if ((${#missing[@]} == 0)); then
+  exit 0
+fi
+
+echo "setup: installing ${#missing[@]} Debian package(s): ${missing[*]}" >&2
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
