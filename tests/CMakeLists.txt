@@ -1,1 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+add_library(exshade_testing STATIC support/testing.cpp)
+target_include_directories(exshade_testing PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(exshade_testing PUBLIC exshade_grids exshade_stack GTest::gtest)
+target_compile_definitions(exshade_testing PUBLIC
+  EXSHADE_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+  EXSHADE_SCENES="$<TARGET_FILE:exshade-scenes>")
+
+function(exshade_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE exshade_testing GTest::gtest_main ${ARGN})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+exshade_test(test_io)
+exshade_test(test_gradient)
+exshade_test(test_stack)
+exshade_test(test_prep_cli)
+add_dependencies(test_prep_cli exshade-prep exshade-scenes)

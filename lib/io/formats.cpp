@@ -12,6 +12,7 @@
 #include <sstream>
 #include <sys/stat.h>
 #include <vector>
+#include <zlib.h>
 
 namespace exshade::io {
 
@@ -72,6 +73,31 @@ Volume readNifti(const std::string& path)
     default:
         throw FileError(path, std::string("unsupported NIfTI voxel type ") +
                                   nifti_datatype_string(nim->datatype));
+    }
+    // An uncompressed file must hold all its voxels (niftiio reads short files without failing).
+    const bool gz = path.size() > 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
+    if (!gz && nim->nifti_type != NIFTI_FTYPE_ANALYZE && nim->nifti_type != NIFTI_FTYPE_NIFTI1_2) {
+        const double need = double(nim->iname_offset) + double(nim->nvox) * nim->nbyper;
+        const double have = double(nifti_get_filesize(path.c_str()));
+        if (have < need)
+            throw FileError(path, "truncated: holds " + std::to_string(size_t(have)) + " bytes, the header needs " +
+                                      std::to_string(size_t(need)));
+    }
+    if (gz) {
+        // niftiio does not notice a gzip stream that ends early: count the bytes it really holds.
+        gzFile f = gzopen(path.c_str(), "rb");
+        if (!f) throw FileError(path, "cannot open");
+        std::vector<char> buf(1 << 20);
+        double total = 0;
+        int n;
+        while ((n = gzread(f, buf.data(), unsigned(buf.size()))) > 0) total += n;
+        int zerr = Z_OK;
+        gzerror(f, &zerr);
+        gzclose(f);
+        const double need = double(nim->iname_offset) + double(nim->nvox) * nim->nbyper;
+        if (n < 0 || zerr != Z_OK || total < need)
+            throw FileError(path, "truncated or corrupt gzip data: " + std::to_string(size_t(total)) +
+                                      " bytes decompressed, the header needs " + std::to_string(size_t(need)));
     }
     if (nifti_image_load(nim.get()) != 0 || !nim->data)
         throw FileError(path, "truncated or unreadable voxel data");

@@ -1,0 +1,32 @@
+// Shared helpers for exshade's tests: angular error statistics, temp dirs, running the tools.
+#pragma once
+#include "grids/scenes.h"
+#include <openvdb/openvdb.h>
+#include <string>
+#include <vector>
+
+namespace exshade::tst {
+
+struct AngleStats {
+    double mean = 0, p95 = 0, max = 0;
+    size_t count = 0;
+};
+AngleStats stats(std::vector<double> degrees);
+
+/// Angle in degrees between two vectors (0 when both are zero, 180 when one is).
+double angleDeg(const openvdb::Vec3d& a, const openvdb::Vec3d& b);
+
+/// Angular error of `field` (world-space vectors at voxels) against the scene's analytic gradient
+/// at active voxels whose analytic value lies in [lo, hi] and whose analytic gradient is non-zero,
+/// at least `margin` (world units) inside the scene's domain (the box border has no outside data).
+AngleStats voxelError(const openvdb::Vec3SGrid& field, const grids::Scene& scene, double lo, double hi,
+                      double margin = 0.0);
+
+/// A fresh directory under the build's temp area.
+std::string tempDir(const std::string& name);
+/// Runs a shell command; returns the exit status; captures stdout+stderr into `output`.
+int run(const std::string& command, std::string* output = nullptr);
+std::string bin(const std::string& tool);
+bool exists(const std::string& path);
+
+} // namespace exshade::tst

@@ -1,0 +1,226 @@
+// Import: every format, voxel types, spacing, value transforms, and rejection of bad files.
+#include "common/error.h"
+#include "io/volume.h"
+#include "stack/stack_file.h"
+#include "support/testing.h"
+#include <gtest/gtest.h>
+#include <openvdb/tools/LevelSetSphere.h>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+
+using namespace exshade;
+
+namespace {
+
+template<typename T>
+std::string writeRaw(const std::string& path, const std::vector<T>& v, bool bigEndian, size_t header = 0)
+{
+    std::ofstream out(path, std::ios::binary);
+    std::string pad(header, 'H');
+    out.write(pad.data(), std::streamsize(pad.size()));
+    for (T x : v) {
+        char b[sizeof(T)];
+        std::memcpy(b, &x, sizeof(T));
+        if (bigEndian) std::reverse(b, b + sizeof(T));
+        out.write(b, sizeof(T));
+    }
+    return path;
+}
+
+std::string expectFileError(const std::function<void()>& f)
+{
+    try {
+        f();
+    } catch (const FileError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "no FileError";
+    return "";
+}
+
+} // namespace
+
+TEST(Nifti, ReadsColin27WithSpacingAndRange)
+{
+    const std::string path = "/usr/share/mricron/templates/ch2bet.nii.gz";
+    ASSERT_TRUE(tst::exists(path)) << "scripts/setup.sh installs mricron-data";
+    const auto v = io::readNifti(path);
+    ASSERT_TRUE(v.dataBox);
+    EXPECT_EQ(v.dataBox->dim(), openvdb::Coord(181, 217, 181));
+    EXPECT_NEAR(v.density->voxelSize()[0], 1.0, 1e-6);
+    float lo, hi;
+    v.density->evalMinMax(lo, hi); // over the active voxels: the background (0) is inactive
+    EXPECT_EQ(v.density->background(), 0.0f);
+    EXPECT_GT(lo, 0.0f);
+    EXPECT_EQ(hi, 133.0f);
+    EXPECT_EQ(v.density->getGridClass(), openvdb::GRID_FOG_VOLUME);
+    EXPECT_EQ(v.density->getName(), "density");
+}
+
+TEST(Nifti, AnisotropicSpacingSurvivesWriteAndRead)
+{
+    const std::string dir = tst::tempDir("nifti");
+    std::vector<float> vals(5 * 6 * 7);
+    for (size_t i = 0; i < vals.size(); ++i) vals[i] = float(i % 11);
+    auto g = io::gridFromDense(vals.data(), {5, 6, 7}, {0.5, 0.7, 2.5}, "mem");
+    const openvdb::CoordBBox box(openvdb::Coord(0), openvdb::Coord(4, 5, 6));
+    io::writeDense(dir + "/a.nii.gz", *g, box, "nii");
+    const auto v = io::readNifti(dir + "/a.nii.gz");
+    EXPECT_NEAR(v.density->voxelSize()[0], 0.5, 1e-6);
+    EXPECT_NEAR(v.density->voxelSize()[1], 0.7, 1e-6);
+    EXPECT_NEAR(v.density->voxelSize()[2], 2.5, 1e-6);
+    auto acc = v.density->getConstAccessor();
+    for (int k = 0; k < 7; ++k)
+        for (int j = 0; j < 6; ++j)
+            for (int i = 0; i < 5; ++i) ASSERT_EQ(acc.getValue({i, j, k}), vals[(k * 6 + j) * 5 + i]);
+}
+
+TEST(Nifti, TruncatedFileIsRejected)
+{
+    const std::string dir = tst::tempDir("niftitrunc");
+    std::vector<float> vals(16 * 16 * 16);
+    for (size_t i = 0; i < vals.size(); ++i) vals[i] = float(std::sin(0.37 * double(i)) * 1000.0);
+    auto g = io::gridFromDense(vals.data(), {16, 16, 16}, {1, 1, 1}, "mem");
+    io::writeDense(dir + "/a.nii", *g, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(15)), "nii");
+    ASSERT_EQ(tst::run("truncate -s 5000 " + dir + "/a.nii"), 0);
+    const auto msg = expectFileError([&] { io::readNifti(dir + "/a.nii"); });
+    EXPECT_NE(msg.find("a.nii"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("truncated"), std::string::npos) << msg;
+    // and compressed: cut a .nii.gz in the middle of its data
+    io::writeDense(dir + "/b.nii.gz", *g, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(15)), "nii");
+    ASSERT_EQ(tst::run("truncate -s 3000 " + dir + "/b.nii.gz"), 0);
+    const auto gz = expectFileError([&] { io::readNifti(dir + "/b.nii.gz"); });
+    EXPECT_NE(gz.find("b.nii.gz"), std::string::npos) << gz;
+}
+
+TEST(Nrrd, GzipRoundTripKeepsValuesAndSpacing)
+{
+    const std::string dir = tst::tempDir("nrrd");
+    std::vector<float> vals(8 * 9 * 10);
+    for (size_t i = 0; i < vals.size(); ++i) vals[i] = float(std::sin(0.1 * double(i)));
+    auto g = io::gridFromDense(vals.data(), {8, 9, 10}, {1.0, 1.0, 3.0}, "mem");
+    io::writeDense(dir + "/a.nrrd", *g, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(7, 8, 9)), "nrrd");
+    const auto v = io::readNrrd(dir + "/a.nrrd");
+    EXPECT_NEAR(v.density->voxelSize()[2], 3.0, 1e-9);
+    auto acc = v.density->getConstAccessor();
+    for (int k = 0; k < 10; ++k)
+        for (int j = 0; j < 9; ++j)
+            for (int i = 0; i < 8; ++i) ASSERT_EQ(acc.getValue({i, j, k}), vals[(k * 9 + j) * 8 + i]);
+}
+
+TEST(Nrrd, CorruptHeaderIsRejected)
+{
+    const std::string dir = tst::tempDir("nrrdbad");
+    std::ofstream(dir + "/bad.nrrd") << "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4\nencoding: raw\n\n";
+    const auto msg = expectFileError([&] { io::readNrrd(dir + "/bad.nrrd"); });
+    EXPECT_NE(msg.find("bad.nrrd"), std::string::npos) << msg;
+}
+
+TEST(Raw, EveryTypeInBothByteOrders)
+{
+    const std::string dir = tst::tempDir("raw");
+    const std::array<int, 3> dims{3, 4, 5};
+    auto check = [&](const std::string& path, io::RawType t, bool big, auto sample) {
+        io::ImportOptions o;
+        o.dims = dims;
+        o.type = t;
+        o.bigEndian = big;
+        o.offset = 7;
+        o.spacing = {1, 2, 3};
+        const auto v = io::readRaw(path, o);
+        auto acc = v.density->getConstAccessor();
+        for (int i = 0; i < 60; ++i)
+            ASSERT_EQ(acc.getValue({i % 3, (i / 3) % 4, i / 12}), float(sample(i))) << path;
+        EXPECT_NEAR(v.density->voxelSize()[1], 2.0, 1e-12);
+    };
+    for (bool big : {false, true}) {
+        const std::string e = big ? "be" : "le";
+        std::vector<uint16_t> u16; std::vector<int16_t> i16; std::vector<float> f32; std::vector<double> f64;
+        std::vector<uint8_t> u8; std::vector<int32_t> i32;
+        for (int i = 0; i < 60; ++i) {
+            u16.push_back(uint16_t(1000 * i)); i16.push_back(int16_t(-300 * i)); f32.push_back(0.25f * i);
+            f64.push_back(-1.5 * i); u8.push_back(uint8_t(4 * i)); i32.push_back(-70000 * i);
+        }
+        check(writeRaw(dir + "/u16" + e, u16, big, 7), io::RawType::U16, big, [&](int i) { return u16[i]; });
+        check(writeRaw(dir + "/i16" + e, i16, big, 7), io::RawType::I16, big, [&](int i) { return i16[i]; });
+        check(writeRaw(dir + "/f32" + e, f32, big, 7), io::RawType::F32, big, [&](int i) { return f32[i]; });
+        check(writeRaw(dir + "/f64" + e, f64, big, 7), io::RawType::F64, big, [&](int i) { return f64[i]; });
+        check(writeRaw(dir + "/u8" + e, u8, big, 7), io::RawType::U8, big, [&](int i) { return u8[i]; });
+        check(writeRaw(dir + "/i32" + e, i32, big, 7), io::RawType::I32, big, [&](int i) { return i32[i]; });
+    }
+}
+
+TEST(Raw, SizeMismatchAndNaNAreRejected)
+{
+    const std::string dir = tst::tempDir("rawbad");
+    std::vector<float> v(60, 1.0f);
+    writeRaw(dir + "/a.raw", v, false);
+    io::ImportOptions o;
+    o.dims = std::array<int, 3>{4, 4, 4};
+    o.type = io::RawType::F32;
+    auto msg = expectFileError([&] { io::readRaw(dir + "/a.raw", o); });
+    EXPECT_NE(msg.find("240 bytes"), std::string::npos) << msg;
+    v[17] = NAN;
+    writeRaw(dir + "/n.raw", v, false);
+    o.dims = std::array<int, 3>{3, 4, 5};
+    msg = expectFileError([&] { io::readRaw(dir + "/n.raw", o); });
+    EXPECT_NE(msg.find("NaN"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("n.raw"), std::string::npos) << msg;
+}
+
+TEST(Raw, TheUncHeadLoadsBehindItsHeader)
+{
+    const std::string path = "/usr/share/doc/libvolpack1-dev/examples/brainsmall.den";
+    ASSERT_TRUE(tst::exists(path)) << "scripts/setup.sh installs libvolpack1-dev";
+    io::ImportOptions o;
+    o.dims = std::array<int, 3>{128, 128, 84};
+    o.offset = 62;
+    const auto v = io::readRaw(path, o);
+    EXPECT_GT(v.density->activeVoxelCount(), 100000u);
+}
+
+TEST(Vdb, LevelSetBecomesFogAndGridsAreChosenByName)
+{
+    const std::string dir = tst::tempDir("vdb");
+    auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(10.0f, openvdb::Vec3f(0.0f), 0.5f);
+    ls->setName("sphere");
+    auto vec = openvdb::Vec3SGrid::create();
+    vec->setName("vel");
+    stack::writeVdbAtomically(dir + "/a.vdb", {vec, ls}, openvdb::MetaMap());
+    const auto v = io::readVdb(dir + "/a.vdb", "");
+    EXPECT_EQ(v.density->getGridClass(), openvdb::GRID_FOG_VOLUME);
+    EXPECT_EQ(v.density->tree().getValue(openvdb::Coord(0)), 1.0f);
+    EXPECT_FALSE(v.dataBox);
+    auto msg = expectFileError([&] { io::readVdb(dir + "/a.vdb", "nope"); });
+    EXPECT_NE(msg.find("no grid named 'nope'"), std::string::npos) << msg;
+    msg = expectFileError([&] { io::readVdb(dir + "/a.vdb", "vel"); });
+    EXPECT_NE(msg.find("not a float grid"), std::string::npos) << msg;
+    std::ofstream(dir + "/junk.vdb") << "this is not a vdb file";
+    msg = expectFileError([&] { io::readVdb(dir + "/junk.vdb", ""); });
+    EXPECT_NE(msg.find("junk.vdb"), std::string::npos) << msg;
+}
+
+TEST(Transform, WindowAndPercentileAreAppliedAndRecorded)
+{
+    std::vector<float> vals(10 * 10 * 10);
+    for (size_t i = 0; i < vals.size(); ++i) vals[i] = float(i);
+    io::Volume v;
+    v.density = io::gridFromDense(vals.data(), {10, 10, 10}, {1, 1, 1}, "mem");
+    io::ImportOptions o;
+    o.window = std::array<double, 2>{100.0, 600.0};
+    io::applyValueTransform(v, o);
+    auto acc = v.density->getConstAccessor();
+    EXPECT_FLOAT_EQ(acc.getValue({0, 5, 3}), (350.0f - 100.0f) / 500.0f);
+    EXPECT_FLOAT_EQ(acc.getValue({9, 9, 9}), 1.0f);
+    EXPECT_EQ(v.valueTransform, "window 100,600");
+    io::Volume w;
+    w.density = io::gridFromDense(vals.data(), {10, 10, 10}, {1, 1, 1}, "mem");
+    io::ImportOptions p;
+    p.percentiles = std::array<double, 2>{10.0, 90.0};
+    io::applyValueTransform(w, p);
+    EXPECT_NE(w.valueTransform.find("percentile 10,90"), std::string::npos);
+    auto wacc = w.density->getConstAccessor();
+    EXPECT_NEAR(wacc.getValue({0, 0, 5}), 0.5f, 0.01f);
+}

@@ -1,0 +1,217 @@
+// The multiscale normal stack: smoothing properties, degenerate geometry, and the stack file.
+#include "classify/classify.h"
+#include "common/error.h"
+#include "gradient/gradient.h"
+#include "stack/prepare.h"
+#include "support/testing.h"
+#include <gtest/gtest.h>
+#include <algorithm>
+#include <cmath>
+
+using namespace exshade;
+using openvdb::Vec3d;
+using openvdb::Vec3s;
+
+namespace {
+
+stack::PrepResult prep(const io::Volume& v, stack::Filter f, int levels = 4)
+{
+    stack::PrepOptions o;
+    o.smooth.filter = f;
+    o.smooth.levels = levels;
+    return stack::prepare(v, o);
+}
+
+/// Every active normal is unit length or exactly zero, and finite.
+void expectUnitOrZero(const openvdb::Vec3SGrid& g, size_t* zeros = nullptr)
+{
+    size_t z = 0;
+    for (auto it = g.cbeginValueOn(); it; ++it) {
+        const Vec3s n = *it;
+        ASSERT_TRUE(std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2])) << g.getName() << " at " << it.getCoord();
+        if (n == Vec3s(0.0f)) { ++z; continue; }
+        ASSERT_NEAR(n.length(), 1.0f, 1e-5f) << g.getName() << " at " << it.getCoord();
+    }
+    if (zeros) *zeros = z;
+}
+
+} // namespace
+
+TEST(Levels, SigmaGrowsAsDocumented)
+{
+    stack::SmoothOptions o;
+    EXPECT_DOUBLE_EQ(stack::levelSigma(o, 0), 0.0);
+    EXPECT_DOUBLE_EQ(stack::levelSigma(o, 1), 1.0);
+    EXPECT_NEAR(stack::levelSigma(o, 2), std::sqrt(5.0), 1e-12);
+    EXPECT_NEAR(stack::levelSigma(o, 3), std::sqrt(21.0), 1e-12);
+}
+
+TEST(Levels, APlaneKeepsItsNormalAtEveryLevelForBothFilters)
+{
+    // rho = 0.5 + 0.5 y: all normals are +y; smoothing must not move them (n_i = n_{i+1}).
+    const auto vol = grids::sample(grids::ramp(), {32, 32, 32});
+    for (auto f : {stack::Filter::Gaussian, stack::Filter::Bilateral}) {
+        auto r = prep(vol, f);
+        ASSERT_EQ(r.stack.levels.size(), 4u);
+        for (const auto& l : r.stack.levels)
+            for (auto it = l->cbeginValueOn(); it; ++it) {
+                ASSERT_NEAR((*it)[1], 1.0f, 1e-5f) << l->getName();
+                ASSERT_NEAR((*it)[0], 0.0f, 1e-5f) << l->getName();
+            }
+    }
+}
+
+TEST(Levels, BilateralKeepsACreaseThatGaussianRoundsOff)
+{
+    // A cube's edges are creases. Near an edge (within 3 voxels, outside the corners) the true
+    // normal is the nearer face's; measure the angular error of level 3 for both filters.
+    const auto scene = grids::cube(0.5, 0.06);
+    const auto vol = grids::sample(scene, {64, 64, 64});
+    double meanErr[2];
+    int k = 0;
+    for (auto f : {stack::Filter::Gaussian, stack::Filter::Bilateral}) {
+        auto r = prep(vol, f);
+        const auto& l3 = *r.stack.levels[3];
+        std::vector<double> errs;
+        const double h = vol.density->voxelSize()[0];
+        for (auto it = l3.cbeginValueOn(); it; ++it) {
+            const Vec3d p = l3.indexToWorld(it.getCoord());
+            const double v = scene.value(p);
+            if (v < 0.2 || v > 0.8) continue;
+            const Vec3d a(std::fabs(p.x()), std::fabs(p.y()), std::fabs(p.z()));
+            // sort the axes by |coordinate|: the largest is the face the point lies on; the
+            // second within 1.5..4 voxels of the face means near an edge; the third far from it
+            // (no corner).
+            int o[3] = {0, 1, 2};
+            std::sort(o, o + 3, [&](int i, int j) { return a[i] > a[j]; });
+            const int ax = o[0];
+            const double fromEdge = 0.5 - a[o[1]];
+            if (fromEdge < 1.5 * h || fromEdge > 4 * h || a[o[2]] > 0.5 - 6 * h) continue;
+            Vec3d truth(0.0);
+            truth[ax] = p[ax] > 0 ? -1.0 : 1.0; // density falls outward: gradient points inward
+            errs.push_back(tst::angleDeg(Vec3d(*it), truth));
+        }
+        const auto s = tst::stats(errs);
+        ASSERT_GT(s.count, 500u);
+        std::printf("crease level 3 %-9s mean %.2f p95 %.2f (n=%zu)\n", stack::filterName(f).c_str(), s.mean, s.p95, s.count);
+        meanErr[k++] = s.mean;
+    }
+    // measured: gaussian 13.6, bilateral 0.45 degrees mean
+    EXPECT_GT(meanErr[0], 5.0) << "the scene no longer tests a crease";
+    EXPECT_LT(meanErr[1], 0.2 * meanErr[0]);
+}
+
+TEST(Degenerate, ThinShellPlateauAndSheetGiveNoNaN)
+{
+    const char* names[] = {"thin-shell", "plateau", "sheet"};
+    for (const char* name : names)
+        for (auto f : {stack::Filter::Gaussian, stack::Filter::Bilateral}) {
+            const auto vol = grids::sample(grids::sceneByName(name), {64, 64, 64});
+            auto r = prep(vol, f, 5);
+            for (const auto& l : r.stack.levels) {
+                size_t zeros = 0;
+                expectUnitOrZero(*l, &zeros);
+                if (std::string(name) == "plateau" && l == r.stack.levels[0])
+                    EXPECT_GT(zeros, 1000u) << "the plateau's inside has no gradient";
+            }
+        }
+}
+
+TEST(Degenerate, ThinShellNormalsDoNotFlipOrCancel)
+{
+    // In a one-voxel shell the normals on the two sides point in opposite directions. With the
+    // facing guard the smoothed level keeps each side's direction: nothing cancels to zero and
+    // every level-3 normal stays within 20 degrees of its level-0 normal.
+    const auto vol = grids::sample(grids::thinShell(0.6, 0.04), {96, 96, 96});
+    for (auto f : {stack::Filter::Gaussian, stack::Filter::Bilateral}) {
+        auto r = prep(vol, f);
+        auto a0 = r.stack.levels[0]->getConstAccessor();
+        std::vector<double> errs;
+        for (auto it = r.stack.levels[3]->cbeginValueOn(); it; ++it) {
+            const Vec3s n0 = a0.getValue(it.getCoord());
+            if (n0 == Vec3s(0.0f)) continue;
+            errs.push_back(tst::angleDeg(Vec3d(*it), Vec3d(n0)));
+        }
+        const auto s = tst::stats(errs);
+        EXPECT_LT(s.p95, 20.0) << stack::filterName(f);
+    }
+}
+
+TEST(StackFile, WriteThenReadIsExactMetadataIncluded)
+{
+    const auto vol = grids::sample(grids::torus(), {40, 40, 40});
+    auto r = prep(vol, stack::Filter::Bilateral, 3);
+    r.stack.info.toolVersion = "test";
+    r.stack.info.commandLine = "exshade-prep torus -o x.vdb";
+    const std::string dir = tst::tempDir("stackfile");
+    const std::string path = dir + "/torus.vdb";
+    stack::writeStack(path, r.stack);
+    ASSERT_TRUE(stack::isStackFile(path));
+    const auto back = stack::readStack(path);
+    EXPECT_EQ(back.info.estimator, r.stack.info.estimator);
+    EXPECT_EQ(back.info.filter, "bilateral");
+    EXPECT_EQ(back.info.commandLine, r.stack.info.commandLine);
+    EXPECT_EQ(back.info.levelSigmas, r.stack.info.levelSigmas);
+    EXPECT_EQ(back.info.thresholdLo, r.stack.info.thresholdLo);
+    EXPECT_EQ(back.info.p99, r.stack.info.p99);
+    ASSERT_EQ(back.levels.size(), 3u);
+    EXPECT_EQ(back.density->getGridClass(), openvdb::GRID_FOG_VOLUME);
+    EXPECT_EQ(back.gradient->getVectorType(), openvdb::VEC_COVARIANT);
+    EXPECT_EQ(back.levels[1]->getVectorType(), openvdb::VEC_COVARIANT_NORMALIZE);
+    EXPECT_TRUE(back.density->tree().hasSameTopology(r.stack.density->tree()));
+    auto same = [](const auto& a, const auto& b) {
+        auto acc = b.getConstAccessor();
+        for (auto it = a.cbeginValueOn(); it; ++it)
+            if (!(acc.getValue(it.getCoord()) == *it) || !acc.isValueOn(it.getCoord())) return false;
+        return a.activeVoxelCount() == b.activeVoxelCount();
+    };
+    EXPECT_TRUE(same(*r.stack.density, *back.density));
+    EXPECT_TRUE(same(*r.stack.gradient, *back.gradient));
+    for (int i = 0; i < 3; ++i) EXPECT_TRUE(same(*r.stack.levels[i], *back.levels[i])) << i;
+    EXPECT_EQ(back.density->transform(), r.stack.density->transform());
+}
+
+TEST(StackFile, HalfPrecisionIsSmallerAndClose)
+{
+    const auto vol = grids::sample(grids::torus(), {48, 48, 48});
+    auto r = prep(vol, stack::Filter::Gaussian, 3);
+    const std::string dir = tst::tempDir("stackhalf");
+    stack::writeStack(dir + "/full.vdb", r.stack);
+    r.stack.info.half = true;
+    stack::writeStack(dir + "/half.vdb", r.stack);
+    std::string out;
+    tst::run("stat -c %s " + dir + "/full.vdb " + dir + "/half.vdb", &out);
+    long full = 0, half = 0;
+    std::sscanf(out.c_str(), "%ld %ld", &full, &half);
+    EXPECT_LT(half, full * 0.75);
+    const auto back = stack::readStack(dir + "/half.vdb");
+    EXPECT_TRUE(back.info.half);
+    auto acc = back.levels[2]->getConstAccessor();
+    for (auto it = r.stack.levels[2]->cbeginValueOn(); it; ++it)
+        ASSERT_LT((Vec3d(acc.getValue(it.getCoord())) - Vec3d(*it)).length(), 2e-3);
+}
+
+TEST(StackFile, AMissingLevelIsReported)
+{
+    const auto vol = grids::sample(grids::sphere(), {32, 32, 32});
+    auto r = prep(vol, stack::Filter::Gaussian, 3);
+    const std::string dir = tst::tempDir("stackmissing");
+    stack::writeStack(dir + "/s.vdb", r.stack);
+    // rewrite without level 2, keeping the metadata that promises 3 levels
+    openvdb::io::File f(dir + "/s.vdb");
+    f.open();
+    auto meta = f.getMetadata();
+    auto grids = f.getGrids();
+    f.close();
+    openvdb::GridCPtrVec keep;
+    for (auto& g : *grids)
+        if (g->getName() != "normal_level_2") keep.push_back(g);
+    stack::writeVdbAtomically(dir + "/s.vdb", keep, *meta);
+    try {
+        stack::readStack(dir + "/s.vdb");
+        FAIL() << "no error";
+    } catch (const FileError& e) {
+        EXPECT_NE(std::string(e.what()).find("normal_level_2"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("s.vdb"), std::string::npos) << e.what();
+    }
+}
