@@ -15,3 +15,7 @@ exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_common OpenVDB::openvdb)
 exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepare.cpp
                 DEPS exshade_classify exshade_gradient)
+exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
+exshade_library(render SOURCES render/transfer_function.cpp render/camera.cpp render/renderer.cpp
+                DEPS exshade_shading exshade_stack nlohmann_json::nlohmann_json)
+exshade_library(image SOURCES image/image_io.cpp DEPS exshade_render OpenImageIO::OpenImageIO)

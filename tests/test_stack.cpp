@@ -96,7 +96,7 @@ TEST(Levels, BilateralKeepsACreaseThatGaussianRoundsOff)
         std::printf("crease level 3 %-9s mean %.2f p95 %.2f (n=%zu)\n", stack::filterName(f).c_str(), s.mean, s.p95, s.count);
         meanErr[k++] = s.mean;
     }
-    // measured: gaussian 13.6, bilateral 0.45 degrees mean
+    // measured with the default range sigma 0.5: gaussian 13.6, bilateral 1.5 degrees mean
     EXPECT_GT(meanErr[0], 5.0) << "the scene no longer tests a crease";
     EXPECT_LT(meanErr[1], 0.2 * meanErr[0]);
 }

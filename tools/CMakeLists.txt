@@ -1,1 +1,2 @@
 add_subdirectory(exshade-prep)
+add_subdirectory(exshade-render)

@@ -85,14 +85,49 @@ Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std
     return out;
 }
 
+/// The neighbourhood of one leaf that a 5-tap kernel at `stride` reads, gathered once into a
+/// dense buffer so the 125 taps of each voxel read memory instead of the tree. Along each axis
+/// the buffer holds, for stride < 8, the contiguous span [origin - 2s, origin + 7 + 2s]; for
+/// stride >= 8, the five 8-voxel blocks origin + d s, d = -2..2 (they no longer overlap).
+struct Neighbourhood {
+    int stride = 1, len = 0;
+    std::vector<Vec3s> n;
+    std::vector<float> rho;
+    std::vector<uint8_t> valid;
+
+    int index(int x, int d) const { return stride < 8 ? x + (d + 2) * stride : (d + 2) * 8 + x; }
+    int globalOffset(int idx) const { return stride < 8 ? idx - 2 * stride : (idx % 8) + (idx / 8 - 2) * stride; }
+
+    void gather(const Coord& origin, const Vec3SGrid::ConstAccessor& acc, const FloatGrid::ConstAccessor* dacc)
+    {
+        len = stride < 8 ? 8 + 4 * stride : 40;
+        const size_t total = size_t(len) * len * len;
+        n.resize(total);
+        valid.resize(total);
+        if (dacc) rho.resize(total);
+        size_t i = 0;
+        for (int z = 0; z < len; ++z)
+            for (int y = 0; y < len; ++y)
+                for (int x = 0; x < len; ++x, ++i) {
+                    const Coord p(origin[0] + globalOffset(x), origin[1] + globalOffset(y), origin[2] + globalOffset(z));
+                    Vec3s m;
+                    const bool on = acc.probeValue(p, m) && !(m == Vec3s(0.0f));
+                    valid[i] = on;
+                    n[i] = m;
+                    if (dacc) rho[i] = on ? dacc->getValue(p) : 0.0f;
+                }
+    }
+    size_t at(int x, int y, int z) const { return (size_t(z) * len + y) * len + x; }
+};
+
 Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, int stride)
 {
     const auto ws = spatialWeights(o.sigma);
     // Range weight on |n - n'|^2 = 2 (1 - n.n') for unit normals, tabulated over c = n.n' in [0, 1].
     constexpr int kLut = 1024;
-    std::array<float, kLut + 1> rangeLut;
-    for (int i = 0; i <= kLut; ++i) {
-        const double c = double(i) / kLut;
+    std::array<float, kLut + 2> rangeLut;
+    for (int i = 0; i <= kLut + 1; ++i) {
+        const double c = std::min(1.0, double(i) / kLut);
         rangeLut[i] = float(std::exp(-2.0 * (1.0 - c) / (2.0 * o.rangeSigma * o.rangeSigma)));
     }
     const bool joint = density && o.densitySigma > 0.0;
@@ -103,38 +138,44 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
         auto acc = in.getConstAccessor();
         std::optional<FloatGrid::ConstAccessor> dacc;
         if (joint) dacc.emplace(density->getConstAccessor());
+        thread_local Neighbourhood nb;
+        nb.stride = stride;
+        nb.gather(leaf.origin(), acc, dacc ? &*dacc : nullptr);
         for (auto it = leaf.beginValueOn(); it; ++it) {
-            const Coord c = it.getCoord();
-            const Vec3s n = acc.getValue(c);
+            const Coord l = it.getCoord() - leaf.origin();
+            const size_t ci = nb.at(nb.index(l[0], 0), nb.index(l[1], 0), nb.index(l[2], 0));
+            const Vec3s n = acc.getValue(it.getCoord());
             // a zero normal has no direction: it takes the spatial mean of its neighbours
-            const float rho = joint ? dacc->getValue(c) : 0.0f;
             const bool hasN = !(n == Vec3s(0.0f));
+            const float rho = joint ? nb.rho[ci] : 0.0f;
             Vec3s sum(0.0f);
             float wsum = 0.0f;
-            for (int dz = -2; dz <= 2; ++dz)
+            for (int dz = -2; dz <= 2; ++dz) {
+                const int z = nb.index(l[2], dz);
                 for (int dy = -2; dy <= 2; ++dy) {
+                    const int y = nb.index(l[1], dy);
                     const float wyz = ws[dz + 2] * ws[dy + 2];
                     for (int dx = -2; dx <= 2; ++dx) {
-                        const Coord p(c[0] + dx * stride, c[1] + dy * stride, c[2] + dz * stride);
-                        Vec3s m;
-                        if (!acc.probeValue(p, m) || m == Vec3s(0.0f)) continue;
+                        const size_t i = nb.at(nb.index(l[0], dx), y, z);
+                        if (!nb.valid[i]) continue;
+                        const Vec3s& m = nb.n[i];
                         float wgt = wyz * ws[dx + 2];
                         if (hasN) {
                             const float cosang = m.dot(n);
                             if (cosang <= 0.0f) continue;
                             const float f = std::min(cosang, 1.0f) * kLut;
                             const int i0 = int(f);
-                            const float t = f - float(i0);
-                            wgt *= i0 >= kLut ? rangeLut[kLut] : rangeLut[i0] + t * (rangeLut[i0 + 1] - rangeLut[i0]);
+                            wgt *= rangeLut[i0] + (f - float(i0)) * (rangeLut[i0 + 1] - rangeLut[i0]);
                         }
                         if (joint) {
-                            const float dr = dacc->getValue(p) - rho;
+                            const float dr = nb.rho[i] - rho;
                             wgt *= std::exp(-dr * dr * invTwoDs2);
                         }
                         sum += wgt * m;
                         wsum += wgt;
                     }
                 }
+            }
             it.setValue(finish(sum, wsum, n));
         }
     });

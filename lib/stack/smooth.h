@@ -23,7 +23,7 @@ struct SmoothOptions {
     Filter filter = Filter::Bilateral;
     int levels = 4;            ///< normal levels in all, level 0 included
     double sigma = 1.0;        ///< spatial sigma of one kernel application, in strides
-    double rangeSigma = 0.3;   ///< bilateral: sigma on |n - n'| (unit normals: 0..2)
+    double rangeSigma = 0.5;   ///< bilateral: sigma on |n - n'| (unit normals: 0..2)
     double densitySigma = 0.0; ///< bilateral, joint: sigma on density differences (0: off)
     void validate() const;
 };

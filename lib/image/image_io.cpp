@@ -1,0 +1,116 @@
+#include "image/image_io.h"
+#include "common/error.h"
+#include <OpenImageIO/imageio.h>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <unistd.h>
+
+namespace exshade::image {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+namespace {
+
+std::string tempPathFor(const std::string& path)
+{
+    // keep the extension last: OpenImageIO picks the format by it
+    const auto dot = path.rfind('.');
+    const auto slash = path.rfind('/');
+    const std::string ext = (dot == std::string::npos || (slash != std::string::npos && dot < slash)) ? "" : path.substr(dot);
+    return path.substr(0, path.size() - ext.size()) + ".tmp-" + std::to_string(::getpid()) + ext;
+}
+
+void writeAtomically(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels, OIIO::TypeDesc type)
+{
+    const std::string tmp = tempPathFor(path);
+    auto out = OIIO::ImageOutput::create(tmp);
+    if (!out) throw FileError(path, "cannot write: no image format for this file name (" + OIIO::geterror() + ")");
+    if (!out->open(tmp, spec)) {
+        const std::string e = out->geterror();
+        std::remove(tmp.c_str());
+        throw FileError(path, "cannot write: " + (e.empty() ? std::string(std::strerror(errno)) : e));
+    }
+    const bool ok = out->write_image(type, pixels) && out->close();
+    if (!ok) {
+        const std::string e = out->geterror();
+        std::remove(tmp.c_str());
+        throw FileError(path, "cannot write: " + e);
+    }
+    out.reset();
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        std::remove(tmp.c_str());
+        throw FileError(path, "cannot write: " + why);
+    }
+}
+
+} // namespace
+
+float linearToSrgb(float x)
+{
+    x = std::clamp(x, 0.0f, 1.0f);
+    return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
+}
+
+void writeExr(const std::string& path, const render::Image& img, const ExrOptions& o)
+{
+    std::vector<std::string> names{"R", "G", "B", "A"};
+    if (o.depth) names.push_back("Z");
+    if (o.normal) { names.push_back("N.X"); names.push_back("N.Y"); names.push_back("N.Z"); }
+    const int nc = int(names.size());
+    OIIO::ImageSpec spec(img.width, img.height, nc, o.floatPixels ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+    spec.channelnames = names;
+    spec.alpha_channel = 3;
+    spec.z_channel = o.depth ? 4 : -1;
+    spec.attribute("oiio:ColorSpace", "Linear");
+    spec.attribute("compression", "zip");
+    for (const auto& [k, v] : o.attributes) spec.attribute("exshade:" + k, v);
+    std::vector<float> px(size_t(img.width) * img.height * nc);
+    for (size_t i = 0, n = size_t(img.width) * img.height; i < n; ++i) {
+        float* p = &px[i * nc];
+        for (int c = 0; c < 4; ++c) p[c] = img.rgba[i * 4 + c];
+        int c = 4;
+        if (o.depth) p[c++] = img.depth[i];
+        if (o.normal) for (int k = 0; k < 3; ++k) p[c++] = img.normal[i * 3 + k];
+    }
+    writeAtomically(path, spec, px.data(), OIIO::TypeDesc::FLOAT);
+}
+
+void writePng(const std::string& path, const render::Image& img, const std::array<float, 3>& bg)
+{
+    OIIO::ImageSpec spec(img.width, img.height, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("oiio:ColorSpace", "sRGB");
+    std::vector<uint8_t> px(size_t(img.width) * img.height * 3);
+    for (size_t i = 0, n = size_t(img.width) * img.height; i < n; ++i) {
+        const float a = img.rgba[i * 4 + 3];
+        for (int c = 0; c < 3; ++c) {
+            const float lin = img.rgba[i * 4 + c] + (1.0f - a) * bg[c]; // premultiplied over
+            px[i * 3 + c] = uint8_t(std::lround(linearToSrgb(lin) * 255.0f));
+        }
+    }
+    writeAtomically(path, spec, px.data(), OIIO::TypeDesc::UINT8);
+}
+
+ExrContents readExr(const std::string& path)
+{
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw FileError(path, "cannot read image: " + OIIO::geterror());
+    const auto& spec = in->spec();
+    ExrContents c;
+    c.width = spec.width;
+    c.height = spec.height;
+    c.channels = spec.channelnames;
+    c.pixelType = spec.format.c_str();
+    for (const auto& p : spec.extra_attribs) {
+        const std::string name = p.name().string();
+        if (name.rfind("exshade:", 0) == 0) c.attributes[name.substr(8)] = p.get_string();
+    }
+    c.pixels.resize(size_t(c.width) * c.height * spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, c.pixels.data()))
+        throw FileError(path, "cannot read pixels: " + in->geterror());
+    return c;
+}
+
+} // namespace exshade::image

@@ -1,0 +1,38 @@
+// exshade/image/image_io.h — writing and reading the renderer's images (OpenImageIO/OpenEXR).
+// Contract: EXR is linear, premultiplied RGBA (half by default, float on request), with optional
+// layers "Z" (depth) and "N.X N.Y N.Z" (normal), and string attributes (the parameters and the
+// command line) in the header under "exshade:"; the PNG preview is sRGB, composited over a
+// background colour. Both go to a temporary file beside the target and are renamed: a failure
+// leaves no partial file. Throws FileError naming the file.
+#pragma once
+#include "render/renderer.h"
+#include <array>
+#include <map>
+#include <string>
+
+namespace exshade::image {
+
+struct ExrOptions {
+    bool floatPixels = false;  ///< float instead of half
+    bool depth = false;        ///< add the Z layer
+    bool normal = false;       ///< add the N.X, N.Y, N.Z layer
+    std::map<std::string, std::string> attributes; ///< written as "exshade:KEY"
+};
+
+void writeExr(const std::string& path, const render::Image& img, const ExrOptions& o);
+void writePng(const std::string& path, const render::Image& img, const std::array<float, 3>& background);
+
+/// What readExr returns: channel names, size, pixels (all channels, float) and attributes.
+struct ExrContents {
+    int width = 0, height = 0;
+    std::vector<std::string> channels;
+    std::vector<float> pixels;
+    std::map<std::string, std::string> attributes;
+    std::string pixelType;
+};
+ExrContents readExr(const std::string& path);
+
+/// Linear to sRGB for one channel in [0, 1].
+float linearToSrgb(float x);
+
+} // namespace exshade::image

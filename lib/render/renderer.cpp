@@ -1,0 +1,273 @@
+#include "render/renderer.h"
+#include "common/error.h"
+#include "common/progress.h"
+#include "render/sampler.h"
+#include <openvdb/tree/LeafManager.h>
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <atomic>
+#include <cmath>
+#include <unordered_map>
+
+namespace exshade::render {
+
+using namespace openvdb;
+
+void RenderOptions::validate() const
+{
+    if (!(step >= 0.01 && step <= 16.0)) throw UsageError("--step must be in [0.01, 16] voxels");
+    if (!(glm::length(light) > 0.0) || !std::isfinite(glm::length(light))) throw UsageError("--light must be a non-zero vector");
+    if (shade.levels < 1 || shade.levels > shading::kMaxLevels) throw UsageError("levels must be in [1, 8]");
+    if (!(shade.exaggeration > 0.0f && shade.exaggeration <= 1000.0f)) throw UsageError("--exaggeration must be in (0, 1000]");
+    if (!(shade.ambient >= 0.0f && shade.ambient < 1.0f)) throw UsageError("--ambient must be in [0, 1)");
+    if (!(shade.baseWeight > 0.0f)) throw UsageError("--base-weight must be > 0 (the base coat must shade)");
+    for (int i = 0; i + 1 < shade.levels; ++i)
+        if (!(shade.weights[i] >= 0.0f)) throw UsageError("--weights must be >= 0");
+    if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("termination must be in (0.5, 1]");
+}
+
+namespace {
+
+struct CoordHash {
+    size_t operator()(const Coord& c) const
+    {
+        return size_t(c[0]) * 73856093u ^ size_t(c[1]) * 19349663u ^ size_t(c[2]) * 83492791u;
+    }
+};
+
+} // namespace
+
+Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
+    : mStack(s), mTable(tf, step)
+{
+    Timer timer;
+    const FloatGrid& d = *s.density;
+    for (const auto& l : s.levels)
+        if (!(l->transform() == d.transform()))
+            throw Error("stack level '" + l->getName() + "' has a transform other than the density's");
+    const Vec3d vs = d.voxelSize();
+    mStepWorld = step * std::min({vs[0], vs[1], vs[2]});
+    const CoordBBox cb = d.evalActiveVoxelBoundingBox();
+    if (cb.empty()) throw Error("the density grid has no active voxels");
+    mIndexBox = BBoxd(cb.min().asVec3d(), cb.max().asVec3d());
+    mWorldMin = glm::dvec3(INFINITY);
+    mWorldMax = glm::dvec3(-INFINITY);
+    for (int c = 0; c < 8; ++c) {
+        const Vec3d p((c & 1) ? cb.max()[0] : cb.min()[0], (c & 2) ? cb.max()[1] : cb.min()[1], (c & 4) ? cb.max()[2] : cb.min()[2]);
+        const Vec3d w = d.indexToWorld(p);
+        mWorldMin = glm::min(mWorldMin, glm::dvec3(w[0], w[1], w[2]));
+        mWorldMax = glm::max(mWorldMax, glm::dvec3(w[0], w[1], w[2]));
+    }
+
+    // Occupancy: block B (a leaf-aligned 8^3) can show something if the table is visible
+    // anywhere in the value range of B and its 7 positive neighbours (a sample whose cell starts
+    // in B reads voxels of B + {0,1}^3).
+    mOcc = MaskGrid::create(false);
+    mOcc->setTransform(d.transform().copy());
+    const float bg = d.background();
+    if (mTable.anyVisible(bg, bg)) {
+        mOcc->tree().sparseFill(cb.expandBy(1), true, true); // the background itself shows: no skipping
+    } else {
+        std::unordered_map<Coord, std::pair<float, float>, CoordHash> ranges;
+        tree::LeafManager<const FloatTree> leaves(d.tree());
+        std::vector<std::pair<float, float>> lr(leaves.leafCount());
+        leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t i) {
+            float lo = INFINITY, hi = -INFINITY;
+            const float* v = leaf.buffer().data();
+            for (Index j = 0; j < leaf.SIZE; ++j) { lo = std::min(lo, v[j]); hi = std::max(hi, v[j]); }
+            lr[i] = {lo, hi};
+        });
+        ranges.reserve(lr.size() * 2);
+        for (size_t i = 0; i < lr.size(); ++i) ranges[leaves.leaf(i).origin()] = lr[i];
+        auto acc = d.getConstAccessor();
+        auto rangeOf = [&](const Coord& o) {
+            auto it = ranges.find(o);
+            if (it != ranges.end()) return it->second;
+            const float v = acc.getValue(o); // a tile or the background: one value
+            return std::make_pair(v, v);
+        };
+        std::vector<Coord> candidates;
+        for (size_t i = 0; i < lr.size(); ++i) {
+            const Coord o = leaves.leaf(i).origin();
+            for (int c = 0; c < 8; ++c) candidates.push_back(o.offsetBy((c & 1) ? -8 : 0, (c & 2) ? -8 : 0, (c & 4) ? -8 : 0));
+        }
+        for (auto it = d.tree().cbeginValueOn(); it; ++it) // active tiles (rare after prep)
+            if (it.isTileValue()) {
+                CoordBBox b;
+                it.getBoundingBox(b);
+                if (mTable.anyVisible(*it, *it)) mOcc->tree().sparseFill(b.expandBy(1), true, true);
+            }
+        auto& ot = mOcc->tree();
+        auto oacc = mOcc->getAccessor();
+        for (const Coord& o : candidates) {
+            if (oacc.isValueOn(o)) continue;
+            float lo = INFINITY, hi = -INFINITY;
+            for (int c = 0; c < 8; ++c) {
+                const auto r = rangeOf(o.offsetBy((c & 1) ? 8 : 0, (c & 2) ? 8 : 0, (c & 4) ? 8 : 0));
+                lo = std::min(lo, r.first);
+                hi = std::max(hi, r.second);
+            }
+            if (mTable.anyVisible(lo, hi)) {
+                ot.addTile(1, o, true, true);
+                oacc.clear();
+            }
+        }
+    }
+    mBuildSeconds = timer.seconds();
+}
+
+namespace {
+
+inline glm::vec3 shadingNormal(const Vec3s& g)
+{
+    const float len = g.length();
+    return len > 1e-6f ? glm::vec3(-g[0], -g[1], -g[2]) / len : glm::vec3(0.0f);
+}
+
+struct TileStats {
+    uint64_t samples = 0, shaded = 0, jumps = 0;
+};
+
+} // namespace
+
+Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, RenderStats* stats)
+{
+    o.validate();
+    Timer timer;
+    const auto& st = scene.stack();
+    const FloatGrid& density = *st.density;
+    const int nlev = std::min<int>(o.shade.levels, int(st.levels.size()));
+    if (o.model == shading::Model::Exaggerated && o.shade.levels > int(st.levels.size()))
+        throw UsageError("exaggerated shading asks for " + std::to_string(o.shade.levels) + " levels, the stack holds " +
+                         std::to_string(st.levels.size()));
+    shading::Params sp = o.shade;
+    sp.levels = nlev;
+    const glm::dvec3 lw = glm::normalize(camera.toWorld(glm::normalize(o.light)));
+    const glm::vec3 light(lw);
+    const auto& table = scene.table();
+    const double dt = scene.stepWorld();
+    const BBoxd box = scene.indexBox();
+    const math::Transform& xf = density.transform();
+    const int W = camera.width(), H = camera.height();
+
+    Image img;
+    img.width = W;
+    img.height = H;
+    img.rgba.assign(size_t(W) * H * 4, 0.0f);
+    img.depth.assign(size_t(W) * H, 0.0f);
+    img.normal.assign(size_t(W) * H * 3, 0.0f);
+
+    constexpr int kTile = 16;
+    const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile;
+    tbb::enumerable_thread_specific<TileStats> tstats;
+    const int depthDims[5] = {4096, 4096, 128, 8, 1}; // by getValueDepth + 1
+    const bool needNormals = o.model != shading::Model::None;
+
+    tbb::parallel_for(tbb::blocked_range<int>(0, tx * ty), [&](const tbb::blocked_range<int>& r) {
+        TileStats& ts = tstats.local();
+        Trilinear<FloatGrid> dens(density);
+        std::vector<Trilinear<Vec3SGrid>> lev;
+        lev.reserve(nlev);
+        for (int i = 0; i < nlev; ++i) lev.emplace_back(*st.levels[i]);
+        auto occ = scene.occupancy().getConstAccessor();
+        glm::vec3 n[shading::kMaxLevels];
+        for (int tile = r.begin(); tile != r.end(); ++tile) {
+            const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
+            for (int py = y0; py < std::min(H, y0 + kTile); ++py)
+                for (int px = x0; px < std::min(W, x0 + kTile); ++px) {
+                    const Ray ray = camera.ray(px + 0.5, py + 0.5);
+                    const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z);
+                    const Vec3d oi = xf.worldToIndex(ow);
+                    const Vec3d di = xf.worldToIndex(ow + Vec3d(ray.dir.x, ray.dir.y, ray.dir.z)) - oi;
+                    // clip to the index box (slabs)
+                    double t0 = 0.0, t1 = INFINITY;
+                    for (int a = 0; a < 3; ++a) {
+                        if (std::fabs(di[a]) < 1e-300) {
+                            if (oi[a] < box.min()[a] || oi[a] > box.max()[a]) { t0 = 1; t1 = 0; }
+                            continue;
+                        }
+                        double ta = (box.min()[a] - oi[a]) / di[a], tb = (box.max()[a] - oi[a]) / di[a];
+                        if (ta > tb) std::swap(ta, tb);
+                        t0 = std::max(t0, ta);
+                        t1 = std::min(t1, tb);
+                    }
+                    if (!(t1 >= t0)) continue;
+                    const int64_t k0 = int64_t(std::ceil(t0 / dt)), k1 = int64_t(std::floor(t1 / dt));
+                    float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
+                    glm::vec3 sNormal(0.0f);
+                    for (int64_t k = k0; k <= k1; ++k) {
+                        const double t = double(k) * dt;
+                        const Vec3d p = oi + t * di;
+                        if (o.skip) {
+                            const Coord ijk(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
+                            if (!occ.isValueOn(ijk)) {
+                                const int D = depthDims[occ.getValueDepth(ijk) + 1];
+                                double te = INFINITY;
+                                for (int a = 0; a < 3; ++a) {
+                                    const double c0 = double(ijk[a] & ~(D - 1));
+                                    if (di[a] > 0) te = std::min(te, (c0 + D - oi[a]) / di[a]);
+                                    else if (di[a] < 0) te = std::min(te, (c0 - oi[a]) / di[a]);
+                                }
+                                // jump to the last lattice point safely inside the empty node
+                                const int64_t kk = int64_t(std::floor(te / dt - 0.01));
+                                if (kk > k) k = kk;
+                                ++ts.jumps;
+                                continue;
+                            }
+                        }
+                        const float fx = float(p[0]), fy = float(p[1]), fz = float(p[2]);
+                        const float v = dens(fx, fy, fz);
+                        ++ts.samples;
+                        const auto c = table(v);
+                        if (c[3] <= 0.0f) continue;
+                        ++ts.shaded;
+                        float shade = 1.0f;
+                        if (needNormals) {
+                            const int need = o.model == shading::Model::Exaggerated ? nlev : 1;
+                            for (int i = 0; i < need; ++i) n[i] = shadingNormal(lev[i](fx, fy, fz));
+                            switch (o.model) {
+                            case shading::Model::Lit: shade = shading::lit(n[0], light, sp); break;
+                            case shading::Model::Toon: shade = shading::toon(n[0], light, sp); break;
+                            case shading::Model::Exaggerated: shade = shading::exaggerated(n, light, sp); break;
+                            case shading::Model::None: break;
+                            }
+                        }
+                        const float w = (1.0f - A) * c[3];
+                        C[0] += w * c[0] * shade;
+                        C[1] += w * c[1] * shade;
+                        C[2] += w * c[2] * shade;
+                        A += w;
+                        sDepth += w * float(t);
+                        wDepth += w;
+                        if (needNormals) sNormal += w * n[0];
+                        if (A >= o.termination) break;
+                    }
+                    const size_t pi = size_t(py) * W + px;
+                    img.rgba[pi * 4 + 0] = C[0];
+                    img.rgba[pi * 4 + 1] = C[1];
+                    img.rgba[pi * 4 + 2] = C[2];
+                    img.rgba[pi * 4 + 3] = A;
+                    img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
+                    const float nl = glm::length(sNormal);
+                    if (nl > 1e-6f) {
+                        img.normal[pi * 3 + 0] = sNormal.x / nl;
+                        img.normal[pi * 3 + 1] = sNormal.y / nl;
+                        img.normal[pi * 3 + 2] = sNormal.z / nl;
+                    }
+                }
+        }
+    });
+    if (stats) {
+        *stats = RenderStats{};
+        for (const auto& t : tstats) {
+            stats->samples += t.samples;
+            stats->shaded += t.shaded;
+            stats->jumps += t.jumps;
+        }
+        stats->seconds = timer.seconds();
+    }
+    return img;
+}
+
+} // namespace exshade::render

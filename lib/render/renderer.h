@@ -1,0 +1,72 @@
+// exshade/render/renderer.h — the ray-marcher: clip, skip, sample, shade, composite.
+// Contract (DESIGN.md, "Rendering invariants"):
+//   - every ray is clipped to the density's active bounding box before marching;
+//   - samples sit on one lattice per ray, t_k = k dt from the eye, so skipping empty space changes
+//     the work and never the image;
+//   - empty space is skipped through an occupancy tree (an OpenVDB mask tree whose active 8^3
+//     tiles are the blocks the transfer function can make visible, decided from leaf min/max):
+//     an inactive node of any level (8^3, 128^3, 4096^3) is crossed in one jump;
+//   - opacity is corrected for the step; compositing is front to back with early termination;
+//   - tiles run in parallel, one set of accessors per tile; the image is the same for any thread
+//     count. No allocation, exception or virtual call per sample.
+// Shading normals are the negated normalized gradients (density grows inward), in world space.
+#pragma once
+#include "render/camera.h"
+#include "render/transfer_function.h"
+#include "shading/shading.h"
+#include "stack/stack_file.h"
+#include <openvdb/openvdb.h>
+#include <cstdint>
+#include <vector>
+
+namespace exshade::render {
+
+struct RenderOptions {
+    shading::Model model = shading::Model::Exaggerated;
+    shading::Params shade;
+    double step = 0.5;                        ///< sample spacing in voxels (of the smallest spacing)
+    bool skip = true;                         ///< empty-space skipping (off: --no-skip)
+    glm::dvec3 light{-1.0, 1.0, 1.0};         ///< camera space: toward the light (upper left, front)
+    double termination = 0.998;               ///< early ray termination at this opacity
+    void validate() const;
+};
+
+/// The image: premultiplied linear RGBA, plus depth (world distance, opacity-weighted; 0 where
+/// nothing was hit) and the world-space shading normal (opacity-weighted, renormalized).
+struct Image {
+    int width = 0, height = 0;
+    std::vector<float> rgba, depth, normal;
+};
+
+struct RenderStats {
+    uint64_t samples = 0;     ///< density evaluations
+    uint64_t shaded = 0;      ///< samples with opacity > 0, shaded
+    uint64_t jumps = 0;       ///< empty nodes crossed in one jump
+    double seconds = 0;
+};
+
+/// What the renderer reads: a stack, with the skipping tree built for one transfer function.
+class Scene {
+public:
+    Scene(const stack::Stack& stack, const TransferFunction& tf, double step);
+    const stack::Stack& stack() const { return mStack; }
+    const openvdb::MaskGrid& occupancy() const { return *mOcc; }
+    const TransferTable& table() const { return mTable; }
+    glm::dvec3 worldMin() const { return mWorldMin; }
+    glm::dvec3 worldMax() const { return mWorldMax; }
+    openvdb::BBoxd indexBox() const { return mIndexBox; }
+    double stepWorld() const { return mStepWorld; }
+    double buildSeconds() const { return mBuildSeconds; }
+
+private:
+    const stack::Stack& mStack;
+    TransferTable mTable;
+    openvdb::MaskGrid::Ptr mOcc;
+    openvdb::BBoxd mIndexBox;
+    glm::dvec3 mWorldMin, mWorldMax;
+    double mStepWorld, mBuildSeconds = 0;
+};
+
+Image render(const Scene& scene, const Camera& camera, const RenderOptions& options, RenderStats* stats = nullptr);
+
+} // namespace exshade::render

@@ -1,0 +1,53 @@
+// exshade/render/sampler.h — trilinear reconstruction in a grid's index space.
+// Contract: voxel centres sit at integer index coordinates (OpenVDB's convention); the sample at
+// p blends the 8 voxels floor(p) + {0,1}^3. One Sampler per thread (it owns an accessor).
+// When the 2x2x2 cell lies inside one leaf, it reads the leaf's buffer directly.
+#pragma once
+#include <openvdb/openvdb.h>
+#include <cmath>
+
+namespace exshade::render {
+
+template<typename GridT>
+class Trilinear {
+public:
+    using TreeT = typename GridT::TreeType;
+    using ValueT = typename GridT::ValueType;
+    using LeafT = typename TreeT::LeafNodeType;
+
+    explicit Trilinear(const GridT& grid) : mAcc(grid.tree()) {}
+
+    ValueT operator()(float x, float y, float z)
+    {
+        const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+        const openvdb::Coord ijk{int(fx), int(fy), int(fz)};
+        const float u = x - fx, v = y - fy, w = z - fz;
+        ValueT c[8];
+        const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
+        const LeafT* leaf = (lx < 7 && ly < 7 && lz < 7) ? mAcc.probeConstLeaf(ijk) : nullptr;
+        if (leaf) {
+            const ValueT* d = leaf->buffer().data() + ((lx << 6) | (ly << 3) | lz);
+            c[0] = d[0]; c[1] = d[1]; c[2] = d[8]; c[3] = d[9];
+            c[4] = d[64]; c[5] = d[65]; c[6] = d[72]; c[7] = d[73];
+        } else {
+            c[0] = mAcc.getValue(ijk);
+            c[1] = mAcc.getValue(ijk.offsetBy(0, 0, 1));
+            c[2] = mAcc.getValue(ijk.offsetBy(0, 1, 0));
+            c[3] = mAcc.getValue(ijk.offsetBy(0, 1, 1));
+            c[4] = mAcc.getValue(ijk.offsetBy(1, 0, 0));
+            c[5] = mAcc.getValue(ijk.offsetBy(1, 0, 1));
+            c[6] = mAcc.getValue(ijk.offsetBy(1, 1, 0));
+            c[7] = mAcc.getValue(ijk.offsetBy(1, 1, 1));
+        }
+        // c index = (dx << 2) | (dy << 1) | dz
+        const ValueT c00 = c[0] + (c[1] - c[0]) * w, c01 = c[2] + (c[3] - c[2]) * w;
+        const ValueT c10 = c[4] + (c[5] - c[4]) * w, c11 = c[6] + (c[7] - c[6]) * w;
+        const ValueT c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
+        return c0 + (c1 - c0) * u;
+    }
+
+private:
+    openvdb::tree::ValueAccessor<const TreeT> mAcc;
+};
+
+} // namespace exshade::render

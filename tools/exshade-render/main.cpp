@@ -1,0 +1,285 @@
+// exshade-render: ray-march a stack (or any .vdb float grid) with empty-space skipping and
+// unlit, lit, toon or exaggerated shading; write EXR and an optional PNG preview.
+// Thin shell over exshade::render and exshade::image.
+#include "common/error.h"
+#include "common/parse.h"
+#include "common/progress.h"
+#include "image/image_io.h"
+#include "render/renderer.h"
+#include "stack/prepare.h"
+#include <tbb/global_control.h>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sys/stat.h>
+
+using namespace exshade;
+
+namespace {
+
+struct Cli {
+    std::string input, output, preview, tf = "auto", grid;
+    render::CameraOptions camera;
+    render::RenderOptions render;
+    std::string weightScheme = "constant";
+    std::optional<std::vector<double>> weights;
+    std::optional<int> levels;
+    std::array<float, 3> background{1.0f, 1.0f, 1.0f};
+    image::ExrOptions exr;
+    int threads = 0, turntable = 0;
+    bool verbose = false, quiet = false, help = false;
+    std::string commandLine;
+};
+
+void printHelp()
+{
+    const render::RenderOptions r;
+    const render::CameraOptions c;
+    std::printf(
+        "usage: exshade-render INPUT -o OUT.exr [options]\n"
+        "\n"
+        "Renders a stack from exshade-prep (or any .vdb with a float grid, whose gradients are then\n"
+        "computed at load) by ray marching with hierarchical empty-space skipping.\n"
+        "\n"
+        "shading\n"
+        "  --shading M            none|lit|toon|exaggerated (default: exaggerated)\n"
+        "  --exaggeration A       soft-toon gain a (default: %g)\n"
+        "  --levels N             normal levels used by exaggerated shading (default: all in the stack)\n"
+        "  --weights K0,K1,...    scale-term weights k_i, one per level pair (default: by --weight-scheme)\n"
+        "  --weight-scheme S      constant|sigma|inv-sigma|inv-sigma2: k_i proportional to sigma_{i+1}^p\n"
+        "                         (default: constant)\n"
+        "  --base-weight K        weight of the base coat, > 0 (default: %g)\n"
+        "  --ambient F            shade floor in [0,1) (default: %g)\n"
+        "  --light X,Y,Z          direction to the light in camera space (default: -1,1,1: upper left)\n"
+        "transfer function\n"
+        "  --tf PRESET|FILE       auto|ct-bone|ct-soft|mri-brain|fog, or a .json file (exshade's or a\n"
+        "                         ParaView colour-map export) (default: auto)\n"
+        "marching\n"
+        "  --step S               sample spacing in voxels (default: %g)\n"
+        "  --no-skip              march every sample (no empty-space skipping)\n"
+        "  --threads N            worker threads, 0 = all cores (default: 0)\n"
+        "camera\n"
+        "  --res W,H              image size (default: %d,%d)\n"
+        "  --fov DEG              vertical field of view (default: %g)\n"
+        "  --ortho                orthographic projection\n"
+        "  --azimuth DEG          orbit angle about the volume's up axis (default: %g)\n"
+        "  --elevation DEG        orbit angle above the equator (default: %g)\n"
+        "  --distance D           eye distance from the centre, world units (default: frames the volume)\n"
+        "  --eye X,Y,Z --lookat X,Y,Z --up X,Y,Z   an explicit camera (world space)\n"
+        "  --turntable N          N frames around the volume: OUT_0000.exr ...\n"
+        "output\n"
+        "  -o, --output FILE      the EXR to write (required)\n"
+        "  --preview FILE.png     an sRGB preview over the background\n"
+        "  --background R,G,B     preview background, linear (default: 1,1,1)\n"
+        "  --float                float pixels (default: half)\n"
+        "  --depth                add a Z layer (opacity-weighted distance from the eye)\n"
+        "  --normals              add an N layer (world-space shading normal)\n"
+        "  --grid NAME            plain .vdb input: the float grid (default: the first)\n"
+        "  --verbose              print load, build, render and write times and samples per second\n"
+        "  --quiet                print nothing but errors\n"
+        "  -h, --help             this text\n",
+        r.shade.exaggeration, r.shade.baseWeight, r.shade.ambient, r.step, c.width, c.height, c.fov,
+        c.azimuth, c.elevation);
+}
+
+glm::dvec3 vec3(const std::string& opt, const std::string& text)
+{
+    auto v = parseDoubleList(opt, text, 3);
+    return {v[0], v[1], v[2]};
+}
+
+Cli parse(int argc, char** argv)
+{
+    Cli c;
+    for (int i = 0; i < argc; ++i) c.commandLine += (i ? " " : "") + std::string(argv[i]);
+    ArgReader args(argc, argv);
+    std::string a;
+    while (args.next(a)) {
+        if (a == "-h" || a == "--help") c.help = true;
+        else if (a == "-o" || a == "--output") c.output = args.value(a);
+        else if (a == "--preview") c.preview = args.value(a);
+        else if (a == "--shading") c.render.model = shading::parseModel(args.value(a));
+        else if (a == "--exaggeration") c.render.shade.exaggeration = float(parseDouble(a, args.value(a), 1e-3, 1000));
+        else if (a == "--levels") c.levels = int(parseInt(a, args.value(a), 1, shading::kMaxLevels));
+        else if (a == "--weights") {
+            const std::string v = args.value(a);
+            const size_t n = size_t(std::count(v.begin(), v.end(), ',')) + 1;
+            c.weights = parseDoubleList(a, v, n, 0.0, 1e6);
+        } else if (a == "--weight-scheme") {
+            c.weightScheme = args.value(a);
+            if (c.weightScheme != "constant" && c.weightScheme != "sigma" && c.weightScheme != "inv-sigma" &&
+                c.weightScheme != "inv-sigma2")
+                throw UsageError("--weight-scheme: constant|sigma|inv-sigma|inv-sigma2, not '" + c.weightScheme + "'");
+        } else if (a == "--base-weight") c.render.shade.baseWeight = float(parseDouble(a, args.value(a), 1e-6, 1e6));
+        else if (a == "--ambient") c.render.shade.ambient = float(parseDouble(a, args.value(a), 0.0, 0.999));
+        else if (a == "--light") c.render.light = vec3(a, args.value(a));
+        else if (a == "--tf") c.tf = args.value(a);
+        else if (a == "--step") c.render.step = parseDouble(a, args.value(a), 0.01, 16);
+        else if (a == "--no-skip") c.render.skip = false;
+        else if (a == "--threads") c.threads = int(parseInt(a, args.value(a), 0, 1024));
+        else if (a == "--res") {
+            auto v = parseIntList(a, args.value(a), 2, 1, 16384);
+            c.camera.width = int(v[0]);
+            c.camera.height = int(v[1]);
+        } else if (a == "--fov") c.camera.fov = parseDouble(a, args.value(a), 0.5, 170);
+        else if (a == "--ortho") c.camera.orthographic = true;
+        else if (a == "--azimuth") c.camera.azimuth = parseDouble(a, args.value(a), -3600, 3600);
+        else if (a == "--elevation") c.camera.elevation = parseDouble(a, args.value(a), -90, 90);
+        else if (a == "--distance") c.camera.distance = parseDouble(a, args.value(a), 1e-9, 1e12);
+        else if (a == "--eye") c.camera.eye = vec3(a, args.value(a));
+        else if (a == "--lookat") c.camera.lookat = vec3(a, args.value(a));
+        else if (a == "--up") c.camera.up = vec3(a, args.value(a));
+        else if (a == "--turntable") c.turntable = int(parseInt(a, args.value(a), 1, 10000));
+        else if (a == "--background") {
+            auto v = parseDoubleList(a, args.value(a), 3, 0.0, 1.0);
+            c.background = {float(v[0]), float(v[1]), float(v[2])};
+        } else if (a == "--float") c.exr.floatPixels = true;
+        else if (a == "--depth") c.exr.depth = true;
+        else if (a == "--normals") c.exr.normal = true;
+        else if (a == "--grid") c.grid = args.value(a);
+        else if (a == "--verbose") c.verbose = true;
+        else if (a == "--quiet") c.quiet = true;
+        else if (!a.empty() && a[0] == '-') throw UsageError("unknown option '" + a + "' (see --help)");
+        else if (c.input.empty()) c.input = a;
+        else throw UsageError("more than one input given ('" + c.input + "' and '" + a + "')");
+    }
+    if (c.help) return c;
+    if (c.input.empty()) throw UsageError("no input given (see --help)");
+    if (c.output.empty()) throw UsageError("no output given: -o OUT.exr");
+    if (c.quiet && c.verbose) throw UsageError("--quiet and --verbose exclude each other");
+    if (c.camera.eye && c.turntable) throw UsageError("--turntable orbits: it excludes --eye");
+    c.camera.validate();
+    return c;
+}
+
+void checkDirectory(const std::string& path)
+{
+    const std::string dir = path.find('/') == std::string::npos ? "." : path.substr(0, path.rfind('/') + 1);
+    struct stat st;
+    if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+        throw FileError(path, "cannot write: directory '" + dir + "' does not exist");
+}
+
+std::string frameName(const std::string& path, int i)
+{
+    const auto dot = path.rfind('.');
+    char num[16];
+    std::snprintf(num, sizeof num, "_%04d", i);
+    return dot == std::string::npos ? path + num : path.substr(0, dot) + num + path.substr(dot);
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    Cli cli;
+    try {
+        cli = parse(argc, argv);
+    } catch (const Error& e) {
+        std::fprintf(stderr, "exshade-render: error: %s\n", e.what());
+        return 2;
+    }
+    if (cli.help) { printHelp(); return 0; }
+    try {
+        openvdb::initialize();
+        std::unique_ptr<tbb::global_control> threads;
+        if (cli.threads > 0)
+            threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, cli.threads);
+        checkDirectory(cli.output);
+        if (!cli.preview.empty()) checkDirectory(cli.preview);
+
+        Timer t;
+        stack::Stack st;
+        if (stack::isStackFile(cli.input)) {
+            st = stack::readStack(cli.input);
+        } else {
+            if (!cli.quiet)
+                std::fprintf(stderr, "exshade-render: note: %s is not an exshade stack; computing gradients at load "
+                                     "with the defaults (exshade-prep gives more control)\n", cli.input.c_str());
+            const auto vol = io::readVdb(cli.input, cli.grid);
+            stack::PrepOptions po;
+            st = stack::prepare(vol, po).stack;
+        }
+        const double loadSeconds = t.seconds();
+
+        // level count and weights
+        auto& sp = cli.render.shade;
+        sp.levels = cli.levels.value_or(int(st.levels.size()));
+        if (sp.levels > int(st.levels.size()))
+            throw UsageError("--levels " + std::to_string(sp.levels) + ": the stack holds " + std::to_string(st.levels.size()));
+        if (cli.weights) {
+            if (int(cli.weights->size()) != std::max(1, sp.levels - 1))
+                throw UsageError("--weights needs " + std::to_string(std::max(1, sp.levels - 1)) + " values (one per level pair)");
+            for (size_t i = 0; i < cli.weights->size(); ++i) sp.weights[i] = float((*cli.weights)[i]);
+        } else {
+            const double p = cli.weightScheme == "sigma" ? 1 : cli.weightScheme == "inv-sigma" ? -1
+                             : cli.weightScheme == "inv-sigma2" ? -2 : 0;
+            for (int i = 0; i + 1 < sp.levels; ++i) {
+                const double s = i + 1 < int(st.info.levelSigmas.size()) ? st.info.levelSigmas[i + 1] : 1.0;
+                sp.weights[i] = float(std::pow(std::max(s, 1e-3), p));
+            }
+        }
+        cli.render.validate();
+
+        render::ValueFrame frame;
+        frame.lo = st.info.thresholdLo;
+        frame.hi = st.info.p99 > st.info.thresholdLo ? st.info.p99 : st.info.valueMax;
+        frame.min = st.info.valueMin;
+        frame.max = st.info.valueMax;
+        const bool isPreset = [&] {
+            for (const auto& n : render::TransferFunction::presetNames())
+                if (n == cli.tf) return true;
+            return false;
+        }();
+        const auto tf = isPreset ? render::TransferFunction::preset(cli.tf, frame)
+                                 : render::TransferFunction::fromFile(cli.tf, frame);
+        t.reset();
+        render::Scene scene(st, tf, cli.render.step);
+        const double buildSeconds = t.seconds();
+
+        const int frames = std::max(1, cli.turntable);
+        for (int f = 0; f < frames; ++f) {
+            auto cam = cli.camera;
+            if (cli.turntable) cam.azimuth += 360.0 * f / frames;
+            const render::Camera camera(cam, scene.worldMin(), scene.worldMax(),
+                                        glm::dvec3(st.info.up[0], st.info.up[1], st.info.up[2]));
+            render::RenderStats rs;
+            const auto img = render::render(scene, camera, cli.render, &rs);
+            const std::string out = cli.turntable ? frameName(cli.output, f) : cli.output;
+            auto exr = cli.exr;
+            exr.attributes["commandLine"] = cli.commandLine;
+            exr.attributes["shading"] = shading::modelName(cli.render.model);
+            exr.attributes["transferFunction"] = tf.name();
+            exr.attributes["step"] = std::to_string(cli.render.step);
+            exr.attributes["exaggeration"] = std::to_string(sp.exaggeration);
+            exr.attributes["levels"] = std::to_string(sp.levels);
+            exr.attributes["source"] = cli.input;
+            exr.attributes["version"] = EXSHADE_VERSION;
+            t.reset();
+            image::writeExr(out, img, exr);
+            if (!cli.preview.empty())
+                image::writePng(cli.turntable ? frameName(cli.preview, f) : cli.preview, img, cli.background);
+            const double writeSeconds = t.seconds();
+            if (cli.verbose) {
+                std::printf("exshade-render: %s -> %s (%dx%d, %s, tf %s, step %g)\n", cli.input.c_str(), out.c_str(),
+                            cam.width, cam.height, shading::modelName(cli.render.model).c_str(), tf.name().c_str(),
+                            cli.render.step);
+                if (f == 0) {
+                    std::printf("  load    %8.3f s\n", loadSeconds);
+                    std::printf("  build   %8.3f s  (skipping tree for this transfer function)\n", buildSeconds);
+                }
+                std::printf("  render  %8.3f s  %.1f M samples (%.1f M shaded), %.1f M samples/s, %llu jumps\n",
+                            rs.seconds, rs.samples / 1e6, rs.shaded / 1e6, rs.samples / 1e6 / std::max(rs.seconds, 1e-9),
+                            (unsigned long long)rs.jumps);
+                std::printf("  write   %8.3f s\n", writeSeconds);
+            }
+        }
+        return 0;
+    } catch (const UsageError& e) {
+        std::fprintf(stderr, "exshade-render: error: %s\n", e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "exshade-render: error: %s\n", e.what());
+        return 1;
+    }
+}
