@@ -18,11 +18,11 @@ void RenderOptions::validate() const
 {
     if (!(step >= 0.01 && step <= 16.0)) throw UsageError("--step must be in [0.01, 16] voxels");
     if (!(glm::length(light) > 0.0) || !std::isfinite(glm::length(light))) throw UsageError("--light must be a non-zero vector");
-    if (shade.levels < 1 || shade.levels > shading::kMaxLevels) throw UsageError("levels must be in [1, 8]");
+    if (shade.levels < 0 || shade.levels > shading::kMaxLevels) throw UsageError("levels must be in [1, 8]");
     if (!(shade.exaggeration > 0.0f && shade.exaggeration <= 1000.0f)) throw UsageError("--exaggeration must be in (0, 1000]");
     if (!(shade.ambient >= 0.0f && shade.ambient < 1.0f)) throw UsageError("--ambient must be in [0, 1)");
     if (!(shade.baseWeight > 0.0f)) throw UsageError("--base-weight must be > 0 (the base coat must shade)");
-    for (int i = 0; i + 1 < shade.levels; ++i)
+    for (int i = 0; i + 1 < shading::kMaxLevels; ++i)
         if (!(shade.weights[i] >= 0.0f)) throw UsageError("--weights must be >= 0");
     if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("termination must be in (0.5, 1]");
 }
@@ -137,7 +137,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     Timer timer;
     const auto& st = scene.stack();
     const FloatGrid& density = *st.density;
-    const int nlev = std::min<int>(o.shade.levels, int(st.levels.size()));
+    const int nlev = std::min<int>(o.shade.levels ? o.shade.levels : shading::kMaxLevels, int(st.levels.size()));
     if (o.model == shading::Model::Exaggerated && o.shade.levels > int(st.levels.size()))
         throw UsageError("exaggerated shading asks for " + std::to_string(o.shade.levels) + " levels, the stack holds " +
                          std::to_string(st.levels.size()));

@@ -28,7 +28,7 @@ struct Params {
     float baseWeight = 1.0f;     ///< k_b, weight of the base coat (coarsest level, global light)
     /// k_i for the scale terms (pairs i, i+1), i = 0 .. levels-2.
     std::array<float, kMaxLevels> weights{1, 1, 1, 1, 1, 1, 1, 1};
-    int levels = 4;              ///< normal levels in use (1..8)
+    int levels = 0;              ///< normal levels in use (1..8; the renderer reads 0 as all the stack holds)
 };
 
 inline float clamp1(float x) { return std::clamp(x, -1.0f, 1.0f); }

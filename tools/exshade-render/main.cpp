@@ -193,10 +193,10 @@ int main(int argc, char** argv)
         if (stack::isStackFile(cli.input)) {
             st = stack::readStack(cli.input);
         } else {
+            const auto vol = io::readVdb(cli.input, cli.grid);
             if (!cli.quiet)
                 std::fprintf(stderr, "exshade-render: note: %s is not an exshade stack; computing gradients at load "
                                      "with the defaults (exshade-prep gives more control)\n", cli.input.c_str());
-            const auto vol = io::readVdb(cli.input, cli.grid);
             stack::PrepOptions po;
             st = stack::prepare(vol, po).stack;
         }

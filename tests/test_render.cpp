@@ -1,0 +1,307 @@
+// The renderer's invariants and the shading models' properties.
+#include "image/image_io.h"
+#include "render/renderer.h"
+#include "shading/shading.h"
+#include "stack/prepare.h"
+#include "support/testing.h"
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+#include <cmath>
+#include <random>
+
+using namespace exshade;
+
+namespace {
+
+stack::Stack prepStack(const io::Volume& v, int levels = 4, stack::Filter f = stack::Filter::Gaussian)
+{
+    stack::PrepOptions o;
+    o.smooth.levels = levels;
+    o.smooth.filter = f;
+    return stack::prepare(v, o).stack;
+}
+
+render::ValueFrame frameOf(const stack::Stack& s)
+{
+    render::ValueFrame f;
+    f.lo = s.info.thresholdLo;
+    f.hi = s.info.p99;
+    f.min = s.info.valueMin;
+    f.max = s.info.valueMax;
+    return f;
+}
+
+render::Image renderStack(const stack::Stack& s, render::RenderOptions ro, render::CameraOptions co,
+                          const render::TransferFunction* tf = nullptr, render::RenderStats* stats = nullptr)
+{
+    const auto t = tf ? *tf : render::TransferFunction::preset("auto", frameOf(s));
+    render::Scene scene(s, t, ro.step);
+    const render::Camera cam(co, scene.worldMin(), scene.worldMax(), glm::dvec3(s.info.up[0], s.info.up[1], s.info.up[2]));
+    return render::render(scene, cam, ro, stats);
+}
+
+double maxDiff(const render::Image& a, const render::Image& b)
+{
+    double m = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, double(std::fabs(a.rgba[i] - b.rgba[i])));
+    return m;
+}
+
+double rmsDiff(const render::Image& a, const render::Image& b)
+{
+    double s = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) s += double(a.rgba[i] - b.rgba[i]) * double(a.rgba[i] - b.rgba[i]);
+    return std::sqrt(s / double(a.rgba.size()));
+}
+
+void expectFinite(const render::Image& img, const std::string& what)
+{
+    for (float v : img.rgba) ASSERT_TRUE(std::isfinite(v)) << what;
+    for (float v : img.depth) ASSERT_TRUE(std::isfinite(v)) << what;
+    for (float v : img.normal) ASSERT_TRUE(std::isfinite(v)) << what;
+}
+
+double coverage(const render::Image& img)
+{
+    double a = 0;
+    for (size_t i = 3; i < img.rgba.size(); i += 4) a += img.rgba[i];
+    return a / (img.rgba.size() / 4);
+}
+
+render::CameraOptions smallCamera(int n = 128)
+{
+    render::CameraOptions c;
+    c.width = c.height = n;
+    return c;
+}
+
+} // namespace
+
+TEST(Skipping, SameImageOnTheSparseScene)
+{
+    const auto s = prepStack(grids::sparseBlobs(256), 3);
+    render::RenderOptions on, off;
+    off.skip = false;
+    for (auto model : {shading::Model::None, shading::Model::Exaggerated}) {
+        on.model = off.model = model;
+        render::RenderStats son, soff;
+        const auto a = renderStack(s, on, smallCamera(), nullptr, &son);
+        const auto b = renderStack(s, off, smallCamera(), nullptr, &soff);
+        expectFinite(a, "skip");
+        EXPECT_GT(coverage(a), 0.02) << "the blobs are in view";
+        EXPECT_LE(maxDiff(a, b), 1e-5);
+        EXPECT_GT(son.jumps, 0u);
+        EXPECT_LT(son.samples * 5, soff.samples) << "skipping saves most samples on a sparse scene";
+    }
+}
+
+TEST(Skipping, SameImageOnARealVolumeFromEveryAngle)
+{
+    const std::string path = "/usr/share/doc/libvolpack1-dev/examples/brainsmall.den";
+    ASSERT_TRUE(tst::exists(path));
+    io::ImportOptions io;
+    io.dims = std::array<int, 3>{128, 128, 84};
+    io.offset = 62;
+    const auto s = prepStack(io::readRaw(path, io), 3);
+    render::RenderOptions on, off;
+    off.skip = false;
+    for (double az : {0.0, 37.0, 90.0, 211.0})
+        for (double el : {-60.0, 15.0, 89.0}) {
+            auto cam = smallCamera(96);
+            cam.azimuth = az;
+            cam.elevation = el;
+            const auto a = renderStack(s, on, cam), b = renderStack(s, off, cam);
+            EXPECT_LE(maxDiff(a, b), 1e-5) << "azimuth " << az << " elevation " << el;
+            EXPECT_GT(coverage(a), 0.05);
+        }
+}
+
+TEST(Threads, OneThreadAndAllThreadsGiveTheSameImage)
+{
+    const auto s = prepStack(grids::sample(grids::torus(), {64, 64, 64}), 4);
+    render::RenderOptions ro;
+    render::Image one, all;
+    tbb::task_arena single(1);
+    single.execute([&] { one = renderStack(s, ro, smallCamera(160)); });
+    all = renderStack(s, ro, smallCamera(160));
+    EXPECT_EQ(one.rgba, all.rgba);
+    EXPECT_EQ(one.depth, all.depth);
+    EXPECT_GT(coverage(one), 0.05);
+}
+
+TEST(Step, HalvingTheStepChangesTheImageLessEachTime)
+{
+    const auto s = prepStack(grids::sample(grids::sphere(0.6, 0.3), {64, 64, 64}), 3);
+    const render::TransferFunction tf({{0.0, 1, 1, 1, 0.0f}, {1.0, 1, 1, 1, 0.3f}}, "ramp");
+    std::vector<render::Image> imgs;
+    for (double step : {2.0, 1.0, 0.5, 0.25, 0.125}) {
+        render::RenderOptions ro;
+        ro.model = shading::Model::Lit;
+        ro.step = step;
+        imgs.push_back(renderStack(s, ro, smallCamera(96), &tf));
+    }
+    double prev = INFINITY;
+    for (size_t i = 0; i + 1 < imgs.size(); ++i) {
+        const double d = rmsDiff(imgs[i], imgs[i + 1]);
+        std::printf("step halving %zu: rms change %.3g\n", i, d);
+        EXPECT_LT(d, prev);
+        prev = d;
+    }
+    EXPECT_GT(coverage(imgs.back()), 0.2);
+}
+
+TEST(Lighting, ASphereIsBrightestWhereNDotLIsLargestAndSymmetricAboutTheLightPlane)
+{
+    const auto s = prepStack(grids::sample(grids::sphere(0.6, 0.08), {80, 80, 80}), 2);
+    const render::TransferFunction tf({{0.0, 1, 1, 1, 0.0f}, {0.3, 1, 1, 1, 1.0f}, {1.0, 1, 1, 1, 1.0f}}, "solid");
+    render::RenderOptions ro;
+    ro.model = shading::Model::Lit;
+    ro.shade.ambient = 0.0f;
+    render::CameraOptions cam = smallCamera(129);
+    cam.orthographic = true;
+    cam.elevation = 0.0;
+    const auto img = renderStack(s, ro, cam, &tf);
+    const int n = img.width;
+    double best = -1;
+    int bx = 0, by = 0;
+    double asym = 0, total = 0;
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            const float v = img.rgba[(size_t(y) * n + x) * 4];
+            if (v > best) { best = v; bx = x; by = y; }
+            const float m = img.rgba[(size_t(x) * n + y) * 4]; // the mirror across the light's plane
+            asym += std::fabs(v - m);
+            total += v;
+        }
+    // the light (-1, 1, 1) in camera space: the brightest point lies up and to the left, at 135
+    // degrees, sqrt(2/3) of the way out to the rim
+    const double c = (n - 1) / 2.0;
+    const double ang = std::atan2(c - by, bx - c) * 180.0 / M_PI;
+    EXPECT_NEAR(ang, 135.0, 8.0) << bx << "," << by;
+    double rim = 0; // the sphere's radius in pixels, from the alpha of the middle row
+    for (int x = 0; x < n; ++x) rim += img.rgba[(size_t(n / 2) * n + x) * 4 + 3];
+    const double r = std::hypot(bx - c, by - c);
+    EXPECT_NEAR(r / (rim / 2), std::sqrt(2.0 / 3.0), 0.12);
+    EXPECT_LT(asym / total, 0.01) << "not symmetric about the light's plane";
+    expectFinite(img, "lit sphere");
+}
+
+TEST(Shading, ScaleTermsVanishOnAPlaneButTheBaseCoatDoesNot)
+{
+    std::mt19937 rng(7);
+    std::normal_distribution<float> g;
+    shading::Params p;
+    p.levels = 4;
+    for (int trial = 0; trial < 1000; ++trial) {
+        glm::vec3 n = glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+        glm::vec3 l = glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+        ASSERT_NEAR(shading::scaleTerm(n, n, l, p.exaggeration), 0.0f, 1e-5f);
+        glm::vec3 ns[4] = {n, n, n, n};
+        const float e = shading::exaggerated(ns, l, p);
+        // only the base coat shades: clamp(a n.l) with weight k_b of (3 + k_b)
+        const float base = shading::clamp1(p.exaggeration * glm::dot(n, l));
+        const float expect = p.ambient + (1 - p.ambient) * (0.5f + 0.5f * base * p.baseWeight / (3 + p.baseWeight));
+        ASSERT_NEAR(e, expect, 1e-5f);
+        if (std::fabs(glm::dot(n, l)) > 0.2f) ASSERT_GT(std::fabs(e - (p.ambient + (1 - p.ambient) * 0.5f)), 0.05f);
+    }
+}
+
+TEST(Shading, DegenerateInputsGiveFiniteShades)
+{
+    shading::Params p;
+    p.levels = 4;
+    const glm::vec3 l = glm::normalize(glm::vec3(-1, 1, 1)), z(0.0f);
+    const glm::vec3 cases[][4] = {
+        {l, l, l, l},                         // n parallel to l at every level
+        {z, z, z, z},                         // zero gradients
+        {glm::vec3(1, 0, 0), l, z, -l},       // mixed, opposite
+        {glm::normalize(glm::vec3(1, 1, 0)), glm::normalize(glm::vec3(1, 1, 1e-7f)), l, l},
+    };
+    for (const auto& c : cases) {
+        for (float a : {0.001f, 1.0f, 8.0f, 1000.0f}) {
+            p.exaggeration = a;
+            const float e = shading::exaggerated(c, l, p);
+            ASSERT_TRUE(std::isfinite(e));
+            ASSERT_GE(e, 0.0f);
+            ASSERT_LE(e, 1.0f);
+            ASSERT_TRUE(std::isfinite(shading::lit(c[0], l, p)));
+            ASSERT_TRUE(std::isfinite(shading::toon(c[0], l, p)));
+        }
+    }
+    // a zero normal at every level shades mid-grey, lifted by the ambient term
+    const glm::vec3 zs[4] = {z, z, z, z};
+    EXPECT_FLOAT_EQ(shading::exaggerated(zs, l, p), p.ambient + (1 - p.ambient) * 0.5f);
+}
+
+TEST(Shading, GrazingRaysAndFailureScenesRenderWithoutNaN)
+{
+    const char* names[] = {"plateau", "thin-shell", "sheet", "ramp", "step"};
+    for (const char* name : names) {
+        const auto s = prepStack(grids::sample(grids::sceneByName(name), {48, 48, 48}), 4, stack::Filter::Bilateral);
+        for (auto model : {shading::Model::None, shading::Model::Lit, shading::Model::Toon, shading::Model::Exaggerated})
+            for (double el : {0.0, 89.9}) {
+                render::RenderOptions ro;
+                ro.model = model;
+                ro.light = glm::dvec3(0, 0, 1); // from the camera: n parallel to l on facing surfaces
+                auto cam = smallCamera(64);
+                cam.elevation = el;           // 0: the sheet z = 0 seen exactly edge-on
+                const auto img = renderStack(s, ro, cam);
+                expectFinite(img, std::string(name) + " " + shading::modelName(model));
+            }
+    }
+}
+
+TEST(Exr, RoundTripKeepsChannelsSizeAndMetadata)
+{
+    const auto s = prepStack(grids::sample(grids::torus(), {40, 40, 40}), 3);
+    render::RenderOptions ro;
+    auto cam = smallCamera(50);
+    cam.height = 30;
+    const auto img = renderStack(s, ro, cam);
+    const std::string dir = tst::tempDir("exr");
+    image::ExrOptions o;
+    o.depth = o.normal = true;
+    o.floatPixels = true;
+    o.attributes["commandLine"] = "exshade-render torus.vdb -o t.exr";
+    o.attributes["shading"] = "exaggerated";
+    image::writeExr(dir + "/t.exr", img, o);
+    const auto back = image::readExr(dir + "/t.exr");
+    EXPECT_EQ(back.width, 50);
+    EXPECT_EQ(back.height, 30);
+    const std::vector<std::string> want{"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"};
+    auto sorted = back.channels;
+    EXPECT_EQ(back.channels.size(), want.size());
+    for (const auto& c : want) EXPECT_NE(std::find(sorted.begin(), sorted.end(), c), sorted.end()) << c;
+    EXPECT_EQ(back.attributes.at("commandLine"), "exshade-render torus.vdb -o t.exr");
+    EXPECT_EQ(back.attributes.at("shading"), "exaggerated");
+    // float pixels come back exactly, channel by channel
+    const int nc = int(back.channels.size());
+    auto idx = [&](const std::string& name) { return int(std::find(back.channels.begin(), back.channels.end(), name) - back.channels.begin()); };
+    for (int i = 0; i < 50 * 30; ++i) {
+        ASSERT_EQ(back.pixels[size_t(i) * nc + idx("A")], img.rgba[size_t(i) * 4 + 3]);
+        ASSERT_EQ(back.pixels[size_t(i) * nc + idx("Z")], img.depth[i]);
+        ASSERT_EQ(back.pixels[size_t(i) * nc + idx("N.Y")], img.normal[size_t(i) * 3 + 1]);
+    }
+    image::ExrOptions h;
+    image::writeExr(dir + "/h.exr", img, h);
+    const auto hb = image::readExr(dir + "/h.exr");
+    EXPECT_EQ(hb.channels.size(), 4u);
+    EXPECT_EQ(hb.pixelType, "half");
+}
+
+TEST(TransferFunction, PiecewiseLinearAndSkippingTableAgree)
+{
+    const render::TransferFunction tf({{10, 0, 0, 0, 0}, {20, 1, 1, 1, 0.5f}, {30, 1, 1, 1, 0}, {40, 1, 0, 0, 0}}, "band");
+    EXPECT_FLOAT_EQ(tf.evaluate(15)[3], 0.25f);
+    EXPECT_FALSE(tf.anyVisible(0, 10));
+    EXPECT_TRUE(tf.anyVisible(5, 12));
+    EXPECT_TRUE(tf.anyVisible(0, 100)); // the band in the middle: both ends transparent
+    EXPECT_FALSE(tf.anyVisible(30, 40));
+    const render::TransferTable table(tf, 0.5);
+    for (float a = 0; a < 50; a += 0.37f)
+        for (float b = a; b < 50; b += 1.13f) {
+            bool any = false;
+            for (float v = a; v <= b; v += 0.01f) any |= table(v)[3] > 0.0f;
+            if (any) ASSERT_TRUE(table.anyVisible(a, b)) << a << " " << b;
+        }
+}
