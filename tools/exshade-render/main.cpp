@@ -21,7 +21,7 @@ struct Cli {
     std::string input, output, preview, tf = "auto", grid;
     render::CameraOptions camera;
     render::RenderOptions render;
-    std::string weightScheme = "constant";
+    std::string weightScheme = "sigma";
     std::optional<std::vector<double>> weights;
     std::optional<int> levels;
     std::array<float, 3> background{1.0f, 1.0f, 1.0f};
@@ -47,7 +47,7 @@ void printHelp()
         "  --levels N             normal levels used by exaggerated shading (default: all in the stack)\n"
         "  --weights K0,K1,...    scale-term weights k_i, one per level pair (default: by --weight-scheme)\n"
         "  --weight-scheme S      constant|sigma|inv-sigma|inv-sigma2: k_i proportional to sigma_{i+1}^p\n"
-        "                         (default: constant)\n"
+        "                         (default: sigma: the coarse folds lead, voxel-scale noise is damped)\n"
         "  --base-weight K        weight of the base coat, > 0 (default: %g)\n"
         "  --ambient F            shade floor in [0,1) (default: %g)\n"
         "  --light X,Y,Z          direction to the light in camera space (default: -1,1,1: upper left)\n"
