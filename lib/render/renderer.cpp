@@ -2,13 +2,13 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "render/sampler.h"
+#include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <atomic>
 #include <cmath>
-#include <unordered_map>
 
 namespace exshade::render {
 
@@ -28,13 +28,6 @@ void RenderOptions::validate() const
 }
 
 namespace {
-
-struct CoordHash {
-    size_t operator()(const Coord& c) const
-    {
-        return size_t(c[0]) * 73856093u ^ size_t(c[1]) * 19349663u ^ size_t(c[2]) * 83492791u;
-    }
-};
 
 } // namespace
 
@@ -60,59 +53,57 @@ Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
         mWorldMax = glm::max(mWorldMax, glm::dvec3(w[0], w[1], w[2]));
     }
 
-    // Occupancy: block B (a leaf-aligned 8^3) can show something if the table is visible
-    // anywhere in the value range of B and its 7 positive neighbours (a sample whose cell starts
-    // in B reads voxels of B + {0,1}^3).
+    // Occupancy, per cell: the cell at voxel c (the 8 voxels c + {0,1}^3 that a sample with
+    // floor(p) = c blends) is active if the table can be visible anywhere in the range of its 8
+    // values. Leaves are the density's leaves and their negative neighbours (whose last cells
+    // reach into them); an 8^3 block with no active cell has no leaf, so the tree's inactive
+    // nodes of every level are the empty space to jump over.
     mOcc = MaskGrid::create(false);
     mOcc->setTransform(d.transform().copy());
     const float bg = d.background();
     if (mTable.anyVisible(bg, bg)) {
         mOcc->tree().sparseFill(cb.expandBy(1), true, true); // the background itself shows: no skipping
+        mOcc->tree().voxelizeActiveTiles();
     } else {
-        std::unordered_map<Coord, std::pair<float, float>, CoordHash> ranges;
-        tree::LeafManager<const FloatTree> leaves(d.tree());
-        std::vector<std::pair<float, float>> lr(leaves.leafCount());
-        leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t i) {
-            float lo = INFINITY, hi = -INFINITY;
-            const float* v = leaf.buffer().data();
-            for (Index j = 0; j < leaf.SIZE; ++j) { lo = std::min(lo, v[j]); hi = std::max(hi, v[j]); }
-            lr[i] = {lo, hi};
-        });
-        ranges.reserve(lr.size() * 2);
-        for (size_t i = 0; i < lr.size(); ++i) ranges[leaves.leaf(i).origin()] = lr[i];
-        auto acc = d.getConstAccessor();
-        auto rangeOf = [&](const Coord& o) {
-            auto it = ranges.find(o);
-            if (it != ranges.end()) return it->second;
-            const float v = acc.getValue(o); // a tile or the background: one value
-            return std::make_pair(v, v);
-        };
-        std::vector<Coord> candidates;
-        for (size_t i = 0; i < lr.size(); ++i) {
-            const Coord o = leaves.leaf(i).origin();
-            for (int c = 0; c < 8; ++c) candidates.push_back(o.offsetBy((c & 1) ? -8 : 0, (c & 2) ? -8 : 0, (c & 4) ? -8 : 0));
-        }
+        auto& ot = mOcc->tree();
+        for (auto it = d.tree().cbeginLeaf(); it; ++it)
+            for (int c = 0; c < 8; ++c)
+                ot.touchLeaf(it->origin().offsetBy((c & 1) ? -8 : 0, (c & 2) ? -8 : 0, (c & 4) ? -8 : 0));
         for (auto it = d.tree().cbeginValueOn(); it; ++it) // active tiles (rare after prep)
-            if (it.isTileValue()) {
+            if (it.isTileValue() && mTable.anyVisible(*it, *it)) {
                 CoordBBox b;
                 it.getBoundingBox(b);
-                if (mTable.anyVisible(*it, *it)) mOcc->tree().sparseFill(b.expandBy(1), true, true);
+                ot.sparseFill(b.expandBy(1), true, true);
             }
-        auto& ot = mOcc->tree();
-        auto oacc = mOcc->getAccessor();
-        for (const Coord& o : candidates) {
-            if (oacc.isValueOn(o)) continue;
-            float lo = INFINITY, hi = -INFINITY;
-            for (int c = 0; c < 8; ++c) {
-                const auto r = rangeOf(o.offsetBy((c & 1) ? 8 : 0, (c & 2) ? 8 : 0, (c & 4) ? 8 : 0));
-                lo = std::min(lo, r.first);
-                hi = std::max(hi, r.second);
+        ot.voxelizeActiveTiles();
+        tree::LeafManager<MaskTree> leaves(ot);
+        leaves.foreach([&](MaskTree::LeafNodeType& leaf, size_t) {
+            auto acc = d.getConstAccessor();
+            const Coord o = leaf.origin();
+            const FloatTree::LeafNodeType* dl = acc.probeConstLeaf(o);
+            for (Index i = 0; i < MaskTree::LeafNodeType::SIZE; ++i) {
+                if (leaf.isValueOn(i)) continue; // from an active tile
+                const Coord c = leaf.offsetToLocalCoord(i);
+                float lo, hi;
+                if (dl && c[0] < 7 && c[1] < 7 && c[2] < 7) {
+                    const float* v = dl->buffer().data() + i;
+                    const float w[8] = {v[0], v[1], v[8], v[9], v[64], v[65], v[72], v[73]};
+                    lo = hi = w[0];
+                    for (int k = 1; k < 8; ++k) { lo = std::min(lo, w[k]); hi = std::max(hi, w[k]); }
+                } else {
+                    const Coord g = o + c;
+                    lo = INFINITY;
+                    hi = -INFINITY;
+                    for (int k = 0; k < 8; ++k) {
+                        const float v = acc.getValue(g.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
+                        lo = std::min(lo, v);
+                        hi = std::max(hi, v);
+                    }
+                }
+                if (mTable.anyVisible(lo, hi)) leaf.setValueOn(i);
             }
-            if (mTable.anyVisible(lo, hi)) {
-                ot.addTile(1, o, true, true);
-                oacc.clear();
-            }
-        }
+        });
+        tools::pruneInactive(ot);
     }
     mBuildSeconds = timer.seconds();
 }
@@ -201,7 +192,9 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                         const Vec3d p = oi + t * di;
                         if (o.skip) {
                             const Coord ijk(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
-                            if (!occ.isValueOn(ijk)) {
+                            if (const auto* leaf = occ.probeConstLeaf(ijk)) {
+                                if (!leaf->isValueOn(ijk)) continue; // an empty cell: the next sample
+                            } else if (!occ.isValueOn(ijk)) {
                                 const int D = depthDims[occ.getValueDepth(ijk) + 1];
                                 double te = INFINITY;
                                 for (int a = 0; a < 3; ++a) {

@@ -3,9 +3,10 @@
 //   - every ray is clipped to the density's active bounding box before marching;
 //   - samples sit on one lattice per ray, t_k = k dt from the eye, so skipping empty space changes
 //     the work and never the image;
-//   - empty space is skipped through an occupancy tree (an OpenVDB mask tree whose active 8^3
-//     tiles are the blocks the transfer function can make visible, decided from leaf min/max):
-//     an inactive node of any level (8^3, 128^3, 4096^3) is crossed in one jump;
+//   - empty space is skipped through an occupancy tree: an OpenVDB mask tree whose active voxels
+//     are the cells (the 8 voxels a trilinear sample blends) that the transfer function can make
+//     visible, decided from each cell's min/max; a missing node of any level (8^3, 128^3,
+//     4096^3) is crossed in one jump, an empty cell inside a leaf costs one bit test;
 //   - opacity is corrected for the step; compositing is front to back with early termination;
 //   - tiles run in parallel, one set of accessors per tile; the image is the same for any thread
 //     count. No allocation, exception or virtual call per sample.
