@@ -105,6 +105,31 @@ Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
         });
         tools::pruneInactive(ot);
     }
+    // The normal pack: level 0's active voxels numbered in leaf order, records interleaved.
+    {
+        const auto& l0 = *s.levels[0];
+        mPack.levels = int(s.levels.size());
+        mPack.index = Int32Grid::create(-1);
+        mPack.index->setTransform(l0.transform().copy());
+        mPack.index->tree().topologyUnion(l0.tree());
+        mPack.index->tree().voxelizeActiveTiles();
+        tree::LeafManager<Int32Tree> leaves(mPack.index->tree());
+        std::vector<size_t> start(leaves.leafCount() + 1, 0);
+        for (size_t i = 0; i < leaves.leafCount(); ++i) start[i + 1] = start[i] + leaves.leaf(i).onVoxelCount();
+        mPack.records.resize(start.back() * mPack.levels);
+        leaves.foreach([&](Int32Tree::LeafNodeType& leaf, size_t li) {
+            std::vector<Vec3SGrid::ConstAccessor> accs;
+            for (const auto& g : s.levels) accs.push_back(g->getConstAccessor());
+            int32_t next = int32_t(start[li]);
+            leaf.fill(-1);
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const Coord c = it.getCoord();
+                Vec3s* r = mPack.records.data() + size_t(next) * mPack.levels;
+                for (int l = 0; l < mPack.levels; ++l) r[l] = accs[l].getValue(c);
+                it.setValue(next++);
+            }
+        });
+    }
     mBuildSeconds = timer.seconds();
 }
 
@@ -158,9 +183,9 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     tbb::parallel_for(tbb::blocked_range<int>(0, tx * ty), [&](const tbb::blocked_range<int>& r) {
         TileStats& ts = tstats.local();
         Trilinear<FloatGrid> dens(density);
-        std::vector<Trilinear<Vec3SGrid>> lev;
-        lev.reserve(nlev);
-        for (int i = 0; i < nlev; ++i) lev.emplace_back(*st.levels[i]);
+        Trilinear<Vec3SGrid> lev0(*st.levels[0]);
+        PackedTrilinear packed(scene.normals());
+        Vec3s g[shading::kMaxLevels];
         auto occ = scene.occupancy().getConstAccessor();
         glm::vec3 n[shading::kMaxLevels];
         for (int tile = r.begin(); tile != r.end(); ++tile) {
@@ -217,8 +242,12 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                         ++ts.shaded;
                         float shade = 1.0f;
                         if (needNormals) {
-                            const int need = o.model == shading::Model::Exaggerated ? nlev : 1;
-                            for (int i = 0; i < need; ++i) n[i] = shadingNormal(lev[i](fx, fy, fz));
+                            if (o.model == shading::Model::Exaggerated) {
+                                packed(fx, fy, fz, g);
+                                for (int i = 0; i < nlev; ++i) n[i] = shadingNormal(g[i]);
+                            } else {
+                                n[0] = shadingNormal(lev0(fx, fy, fz));
+                            }
                             switch (o.model) {
                             case shading::Model::Lit: shade = shading::lit(n[0], light, sp); break;
                             case shading::Model::Toon: shade = shading::toon(n[0], light, sp); break;

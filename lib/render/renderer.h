@@ -13,6 +13,7 @@
 // Shading normals are the negated normalized gradients (density grows inward), in world space.
 #pragma once
 #include "render/camera.h"
+#include "render/sampler.h"
 #include "render/transfer_function.h"
 #include "shading/shading.h"
 #include "stack/stack_file.h"
@@ -53,6 +54,7 @@ public:
     const stack::Stack& stack() const { return mStack; }
     const openvdb::MaskGrid& occupancy() const { return *mOcc; }
     const TransferTable& table() const { return mTable; }
+    const NormalPack& normals() const { return mPack; }
     glm::dvec3 worldMin() const { return mWorldMin; }
     glm::dvec3 worldMax() const { return mWorldMax; }
     openvdb::BBoxd indexBox() const { return mIndexBox; }
@@ -63,6 +65,7 @@ private:
     const stack::Stack& mStack;
     TransferTable mTable;
     openvdb::MaskGrid::Ptr mOcc;
+    NormalPack mPack;
     openvdb::BBoxd mIndexBox;
     glm::dvec3 mWorldMin, mWorldMax;
     double mStepWorld, mBuildSeconds = 0;
