@@ -13,7 +13,7 @@ exshade_library(io SOURCES io/volume.cpp io/formats.cpp
                 DEPS exshade_common OpenVDB::openvdb TBB::tbb exshade_nifti exshade_teem)
 exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_common OpenVDB::openvdb)
-exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepare.cpp
+exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepare.cpp stack/inspect.cpp
                 DEPS exshade_classify exshade_gradient)
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
 exshade_library(render SOURCES render/transfer_function.cpp render/camera.cpp render/renderer.cpp

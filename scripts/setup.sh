@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every dependency of exshade from Debian's packages. Idempotent: when everything is
+# Installs every dependency of exshade from Debian's packages (with --bench, also the peers the
+# benchmarks compare against). Idempotent: when everything is
 # present it only runs dpkg-query (about a second) and installs nothing.
 set -euo pipefail
 
@@ -13,6 +14,11 @@ PACKAGES=(
   mricron-data libvolpack1-dev
   python3-matplotlib
 )
+
+# The benchmarks' peers (scripts/bench.sh): VTK's CPU ray caster, under Xvfb.
+if [[ "${1:-}" == "--bench" ]]; then
+  PACKAGES+=(python3-vtk9 xvfb xauth hyperfine)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <unistd.h>
 
 namespace exshade::image {
@@ -90,6 +91,64 @@ void writePng(const std::string& path, const render::Image& img, const std::arra
             px[i * 3 + c] = uint8_t(std::lround(linearToSrgb(lin) * 255.0f));
         }
     }
+    writeAtomically(path, spec, px.data(), OIIO::TypeDesc::UINT8);
+}
+
+void writeSlice(const std::string& path, const openvdb::GridBase& grid, int axis, int index)
+{
+    using namespace openvdb;
+    const CoordBBox box = grid.evalActiveVoxelBoundingBox();
+    if (box.empty()) throw FileError(path, "grid '" + grid.getName() + "' has no active voxels to slice");
+    if (index < box.min()[axis] || index > box.max()[axis])
+        throw FileError(path, "slice " + std::to_string(index) + " is outside grid '" + grid.getName() + "' (" +
+                                  "xyz"[axis] + " spans " + std::to_string(box.min()[axis]) + ".." + std::to_string(box.max()[axis]) + ")");
+    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+    const int u0 = std::min(a, b), v0 = std::max(a, b); // keep x before y before z
+    const int W = box.dim()[u0], H = box.dim()[v0];
+    std::vector<uint8_t> px(size_t(W) * H * 3, 0);
+    auto coord = [&](int i, int j) {
+        Coord c;
+        c[axis] = index;
+        c[u0] = box.min()[u0] + i;
+        c[v0] = box.min()[v0] + j;
+        return c;
+    };
+    if (const auto* fg = dynamic_cast<const FloatGrid*>(&grid)) {
+        auto acc = fg->getConstAccessor();
+        float lo = INFINITY, hi = -INFINITY;
+        for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i) {
+                const float v = acc.getValue(coord(i, j));
+                if (std::isfinite(v)) { lo = std::min(lo, v); hi = std::max(hi, v); }
+            }
+        // viridis at five stops
+        const float stops[5][3] = {{0.267f, 0.005f, 0.329f}, {0.231f, 0.322f, 0.545f}, {0.129f, 0.569f, 0.549f},
+                                   {0.369f, 0.788f, 0.384f}, {0.992f, 0.906f, 0.145f}};
+        for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i) {
+                const float v = acc.getValue(coord(i, j));
+                float t = hi > lo ? (v - lo) / (hi - lo) : 0.0f;
+                t = std::isfinite(t) ? std::clamp(t, 0.0f, 1.0f) * 4.0f : 0.0f;
+                const int k = std::min(3, int(t));
+                const float f = t - k;
+                uint8_t* p = &px[(size_t(H - 1 - j) * W + i) * 3];
+                for (int c = 0; c < 3; ++c) p[c] = uint8_t(std::lround(255.0f * (stops[k][c] + f * (stops[k + 1][c] - stops[k][c]))));
+            }
+    } else if (const auto* vg = dynamic_cast<const Vec3SGrid*>(&grid)) {
+        auto acc = vg->getConstAccessor();
+        for (int j = 0; j < H; ++j)
+            for (int i = 0; i < W; ++i) {
+                const Vec3s v = acc.getValue(coord(i, j));
+                uint8_t* p = &px[(size_t(H - 1 - j) * W + i) * 3];
+                for (int c = 0; c < 3; ++c) {
+                    const float x = std::isfinite(v[c]) ? std::clamp(0.5f + 0.5f * v[c], 0.0f, 1.0f) : 0.0f;
+                    p[c] = uint8_t(std::lround(255.0f * x));
+                }
+            }
+    } else {
+        throw FileError(path, "grid '" + grid.getName() + "' is of type " + grid.valueType() + "; slices draw float and vec3s grids");
+    }
+    OIIO::ImageSpec spec(W, H, 3, OIIO::TypeDesc::UINT8);
     writeAtomically(path, spec, px.data(), OIIO::TypeDesc::UINT8);
 }
 

@@ -32,6 +32,12 @@ struct ExrContents {
 };
 ExrContents readExr(const std::string& path);
 
+/// Draws slice `index` across `axis` (0 = x, 1 = y, 2 = z) of a float or Vec3s grid as a PNG
+/// (through a temporary file): scalars through a viridis-like colour map over the slice's value
+/// range, vectors as RGB = 0.5 + 0.5 v. The first remaining axis runs right, the second up.
+/// Throws FileError for an unsupported grid type or an index outside the grid's bounds.
+void writeSlice(const std::string& path, const openvdb::GridBase& grid, int axis, int index);
+
 /// Linear to sRGB for one channel in [0, 1].
 float linearToSrgb(float x);
 

@@ -175,6 +175,11 @@ int main(int argc, char** argv)
             std::printf("  file           %s, %.1f bytes per stored normal voxel%s\n", formatBytes(bytes).c_str(),
                         active > 0 ? bytes / active : 0.0, cli.prep.half ? " (half)" : "");
             if (cli.verbose) {
+                double mem = double(s.density->memUsage()) + double(s.gradient->memUsage());
+                for (const auto& l : s.levels) mem += double(l->memUsage());
+                const double dactive = double(s.density->activeVoxelCount());
+                std::printf("  in memory      %s in grids, %.1f bytes per stored density voxel\n", formatBytes(mem).c_str(), mem / dactive);
+                std::printf("  on disk        %.1f bytes per stored density voxel\n", bytes / dactive);
                 for (const auto& t : r.times) std::printf("  time %-24s %8.3f s\n", t.stage.c_str(), t.seconds);
                 std::printf("  time %-24s %8.3f s\n", "total", total.seconds());
                 std::printf("  peak memory    %s\n", formatBytes(double(peakMemoryBytes())).c_str());

@@ -264,6 +264,11 @@ int main(int argc, char** argv)
                 std::printf("exshade-render: %s -> %s (%dx%d, %s, tf %s, step %g)\n", cli.input.c_str(), out.c_str(),
                             cam.width, cam.height, shading::modelName(cli.render.model).c_str(), tf.name().c_str(),
                             cli.render.step);
+                const auto e = camera.eye();
+                const glm::dvec3 look = cam.lookat.value_or(0.5 * (scene.worldMin() + scene.worldMax()));
+                const glm::dvec3 up = camera.toWorld(glm::dvec3(0, 1, 0));
+                std::printf("  camera  eye %.6g,%.6g,%.6g lookat %.6g,%.6g,%.6g up %.6g,%.6g,%.6g fov %g\n", e.x, e.y, e.z,
+                            look.x, look.y, look.z, up.x, up.y, up.z, cam.fov);
                 if (f == 0) {
                     std::printf("  load    %8.3f s\n", loadSeconds);
                     std::printf("  build   %8.3f s  (skipping tree for this transfer function)\n", buildSeconds);

@@ -1,0 +1,224 @@
+#include "stack/inspect.h"
+#include "common/error.h"
+#include "stack/stack_file.h"
+#include <openvdb/io/File.h>
+#include <openvdb/tree/LeafManager.h>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace exshade::stack {
+
+using namespace openvdb;
+
+namespace {
+
+/// Statistics over a list of (value, count) with 20 histogram bins; finite values only.
+Stats statistics(std::vector<std::pair<float, uint64_t>>& v)
+{
+    Stats s;
+    v.erase(std::remove_if(v.begin(), v.end(), [](const auto& p) { return !std::isfinite(p.first); }), v.end());
+    if (v.empty()) return s;
+    std::sort(v.begin(), v.end());
+    double n = 0, sum = 0, sum2 = 0;
+    for (const auto& [x, c] : v) { n += double(c); sum += double(x) * c; sum2 += double(x) * x * c; }
+    s.min = v.front().first;
+    s.max = v.back().first;
+    s.mean = sum / n;
+    s.stddev = std::sqrt(std::max(0.0, sum2 / n - s.mean * s.mean));
+    for (int p : {1, 5, 25, 50, 75, 95, 99}) {
+        const double target = p / 100.0 * (n - 1);
+        double acc = 0;
+        for (const auto& [x, c] : v) {
+            acc += double(c);
+            if (acc > target) { s.percentiles[p] = x; break; }
+        }
+    }
+    s.histogram.assign(20, 0);
+    const double w = s.max > s.min ? (s.max - s.min) / 20.0 : 1.0;
+    for (const auto& [x, c] : v) s.histogram[std::min(19, int((x - s.min) / w))] += c;
+    return s;
+}
+
+std::string metaText(const Metadata& m)
+{
+    return m.str();
+}
+
+template<typename GridT>
+void countNodes(const GridT& g, GridFacts& f)
+{
+    f.leaves = g.tree().leafCount();
+    f.tiles = g.tree().activeTileCount();
+}
+
+} // namespace
+
+FileFacts describeFile(const std::string& path)
+{
+    FileFacts facts;
+    facts.path = path;
+    GridPtrVecPtr grids;
+    MetaMap::Ptr meta;
+    try {
+        io::File file(path);
+        file.open(false);
+        meta = file.getMetadata();
+        grids = file.getGrids();
+        file.close();
+    } catch (const std::exception& e) {
+        throw FileError(path, std::string("cannot read as OpenVDB: ") + e.what());
+    }
+    for (auto it = meta->beginMeta(); it != meta->endMeta(); ++it) facts.metadata[it->first] = metaText(*it->second);
+    facts.isStack = facts.metadata.count("exshade_format_version") > 0;
+    std::map<std::string, Vec3SGrid::Ptr> levels;
+    for (const auto& g : *grids) {
+        GridFacts f;
+        f.name = g->getName();
+        f.valueType = g->valueType();
+        f.gridClass = GridBase::gridClassToString(g->getGridClass());
+        f.vectorType = GridBase::vecTypeToString(g->getVectorType());
+        f.voxelSize = g->voxelSize();
+        f.indexBox = g->evalActiveVoxelBoundingBox();
+        f.activeVoxels = g->activeVoxelCount();
+        f.memory = g->memUsage();
+        for (auto m = g->beginMeta(); m != g->endMeta(); ++m)
+            if (m->first.rfind("exshade_", 0) == 0) f.metadata[m->first] = metaText(*m->second);
+        if (!f.indexBox.empty()) {
+            const BBoxd wb = g->transform().indexToWorld(f.indexBox);
+            f.worldMin = wb.min();
+            f.worldMax = wb.max();
+        }
+        std::vector<std::pair<float, uint64_t>> vals;
+        if (auto fg = GridBase::grid<FloatGrid>(g)) {
+            f.isScalar = true;
+            countNodes(*fg, f);
+            f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(float);
+            for (auto it = fg->cbeginValueOn(); it; ++it) {
+                const float v = *it;
+                if (std::isnan(v)) ++f.nanCount;
+                else if (std::isinf(v)) ++f.infCount;
+                vals.push_back({v, it.getVoxelCount()});
+            }
+        } else if (auto dg = GridBase::grid<DoubleGrid>(g)) {
+            f.isScalar = true;
+            countNodes(*dg, f);
+            f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(double);
+            for (auto it = dg->cbeginValueOn(); it; ++it) {
+                const double v = *it;
+                if (std::isnan(v)) ++f.nanCount;
+                else if (std::isinf(v)) ++f.infCount;
+                vals.push_back({float(v), it.getVoxelCount()});
+            }
+        } else if (auto vg = GridBase::grid<Vec3SGrid>(g)) {
+            f.isVector = true;
+            countNodes(*vg, f);
+            f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(Vec3s);
+            double minNZ = INFINITY;
+            for (auto it = vg->cbeginValueOn(); it; ++it) {
+                const Vec3s v = *it;
+                const auto c = it.getVoxelCount();
+                bool nan = false, inf = false;
+                for (int k = 0; k < 3; ++k) { nan |= std::isnan(v[k]); inf |= std::isinf(v[k]); }
+                if (nan) { f.nanCount += c; continue; }
+                if (inf) { f.infCount += c; continue; }
+                if (v == Vec3s(0.0f)) f.zeroVectors += c;
+                else minNZ = std::min(minNZ, double(v.length()));
+                vals.push_back({v.length(), c});
+            }
+            f.minNonZeroLength = std::isfinite(minNZ) ? minNZ : 0.0;
+            if (f.name.rfind("normal_level_", 0) == 0) levels[f.name] = vg;
+        } else {
+            f.leaves = g->baseTreePtr() ? g->baseTree().leafCount() : 0;
+        }
+        f.values = statistics(vals);
+        facts.grids.push_back(std::move(f));
+    }
+    // mean angle between consecutive normal levels, over voxels where both are non-zero
+    for (auto& f : facts.grids) {
+        if (f.name.rfind("normal_level_", 0) != 0) continue;
+        const int i = std::atoi(f.name.c_str() + 13);
+        auto prev = levels.find("normal_level_" + std::to_string(i - 1));
+        if (i == 0 || prev == levels.end()) continue;
+        auto acc = prev->second->getConstAccessor();
+        double sum = 0;
+        uint64_t n = 0;
+        for (auto it = levels[f.name]->cbeginValueOn(); it; ++it) {
+            const Vec3s a = *it, b = acc.getValue(it.getCoord());
+            const double la = a.length(), lb = b.length();
+            if (!(la > 0.5 && lb > 0.5)) continue;
+            sum += std::acos(std::clamp(double(a.dot(b)) / (la * lb), -1.0, 1.0)) * 180.0 / M_PI;
+            ++n;
+        }
+        if (n) f.angleToPrevious = sum / double(n);
+    }
+    return facts;
+}
+
+std::vector<std::string> checkStack(const std::string& path, const FileFacts& facts, double tolerance)
+{
+    std::vector<std::string> problems;
+    if (!facts.isStack) {
+        problems.push_back("not an exshade stack (no exshade_format_version metadata)");
+        return problems;
+    }
+    const int version = std::atoi(facts.metadata.at("exshade_format_version").c_str());
+    if (version != kFormatVersion)
+        problems.push_back("format version " + std::to_string(version) + " is not known (this exshade reads " +
+                           std::to_string(kFormatVersion) + ")");
+    auto find = [&](const std::string& name) -> const GridFacts* {
+        for (const auto& g : facts.grids)
+            if (g.name == name) return &g;
+        return nullptr;
+    };
+    const GridFacts* density = find("density");
+    if (!density) problems.push_back("grid 'density' is missing");
+    else {
+        if (!density->isScalar || density->valueType != "float") problems.push_back("grid 'density' is not a float grid");
+        if (density->gridClass != "fog volume") problems.push_back("grid 'density' is of class '" + density->gridClass + "', not fog volume");
+        if (density->nanCount || density->infCount)
+            problems.push_back("grid 'density' holds " + std::to_string(density->nanCount) + " NaN and " +
+                               std::to_string(density->infCount) + " Inf values");
+    }
+    const int levels = facts.metadata.count("exshade_levels") ? std::atoi(facts.metadata.at("exshade_levels").c_str()) : 0;
+    if (levels < 1) problems.push_back("exshade_levels is missing or < 1");
+    std::vector<std::string> vectorGrids{"gradient"};
+    for (int i = 0; i < levels; ++i) vectorGrids.push_back("normal_level_" + std::to_string(i));
+    // transforms: read them again (facts hold only voxel sizes) and compare with the density's
+    GridPtrVecPtr grids;
+    try {
+        io::File file(path);
+        file.open(false);
+        grids = file.readAllGridMetadata();
+        file.close();
+    } catch (const std::exception& e) {
+        problems.push_back(std::string("cannot reread transforms: ") + e.what());
+    }
+    auto transformOf = [&](const std::string& name) -> math::Transform::ConstPtr {
+        if (!grids) return nullptr;
+        for (const auto& g : *grids)
+            if (g->getName() == name) return g->constTransformPtr();
+        return nullptr;
+    };
+    const auto dxf = transformOf("density");
+    for (const auto& name : vectorGrids) {
+        const GridFacts* g = find(name);
+        if (!g) { problems.push_back("grid '" + name + "' is missing"); continue; }
+        if (!g->isVector) { problems.push_back("grid '" + name + "' is not a Vec3s grid"); continue; }
+        if (g->nanCount || g->infCount)
+            problems.push_back("grid '" + name + "' holds " + std::to_string(g->nanCount) + " NaN and " +
+                               std::to_string(g->infCount) + " Inf vectors");
+        const auto xf = transformOf(name);
+        if (dxf && xf && !(*xf == *dxf)) problems.push_back("grid '" + name + "' has a transform other than the density's");
+        if (name != "gradient" && g->activeVoxels > g->zeroVectors &&
+            (g->minNonZeroLength < 1.0 - tolerance || g->values.max > 1.0 + tolerance)) {
+            std::ostringstream os;
+            os << "grid '" << name << "' holds non-unit normals (lengths " << g->minNonZeroLength << " .. "
+               << g->values.max << ", tolerance " << tolerance << ")";
+            problems.push_back(os.str());
+        }
+    }
+    return problems;
+}
+
+} // namespace exshade::stack

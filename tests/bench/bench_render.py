@@ -1,0 +1,112 @@
+#!/usr/bin/python3
+"""exshade-render benchmark: frame time per shading model at 512x512, step 0.5 voxel, on the 64^3
+sphere, the UNC head and Colin27; load time apart; samples per second per core; skipping on
+against off; 1 against 2 threads; and two peers on the same volume, resolution, camera and sample
+distance in the same run: vdb_render (OpenVDB's renderer) and VTK's
+vtkFixedPointVolumeRayCastMapper with shading on. Prints a markdown report on stdout."""
+import os, re, shutil, sys
+sys.path.insert(0, os.path.dirname(__file__))
+from common import *
+
+REPEATS = int(os.environ.get("EXSHADE_BENCH_REPEATS", "5"))
+RENDER = os.path.join(BIN, "exshade-render")
+PREP = os.path.join(BIN, "exshade-prep")
+CORES = os.cpu_count()
+
+
+def stack(name, inp, extra):
+    out = os.path.join(WORK, name + ".stack.vdb")
+    if not os.path.exists(out):
+        run([PREP, inp, "-o", out, "--quiet"] + extra)
+    return out
+
+
+def frame(st, args):
+    runs = [run([RENDER, st, "-o", os.path.join(WORK, "bench.exr"), "--res", "512,512", "--step", "0.5", "--verbose"] + args)
+            for _ in range(REPEATS)]
+    r = {
+        "render": median([number(r"render\s+([\d.]+) s", t) for t in runs]),
+        "load": median([number(r"load\s+([\d.]+) s", t) for t in runs]),
+        "build": median([number(r"build\s+([\d.]+) s", t) for t in runs]),
+        "samples": number(r"([\d.]+) M samples", runs[0]) * 1e6,
+    }
+    m = re.search(r"camera\s+eye (\S+) lookat (\S+) up (\S+) fov (\S+)", runs[0])
+    r["camera"] = m.groups()
+    return r
+
+
+def main():
+    os.makedirs(WORK, exist_ok=True)
+    vols = [
+        ("sphere 64^3", sphere_scene(), [], None),
+        ("UNC head 128x128x84", UNC, UNC_ARGS, UNC),
+        ("Colin27 ch2bet 181x217x181", COLIN, [], COLIN),
+    ]
+    print("# exshade-render benchmark\n")
+    print("Command: `tests/bench/bench_render.py` (via `scripts/bench.sh`); 512x512, step 0.5 voxel, "
+          "4 normal levels (bilateral, cd4), default camera and transfer function; %d runs per figure, medians." % REPEATS)
+    print("Machine: %s.\n" % machine())
+    print("## Frame time per shading model\n")
+    print("| volume | load s | build s | none s | lit s | exaggerated s | exaggerated / lit | M samples/s per core (exaggerated) |")
+    print("|---|---|---|---|---|---|---|---|")
+    results = {}
+    for name, inp, extra, _ in vols:
+        st = stack(name.split()[0].lower(), inp, extra)
+        r = {m: frame(st, ["--shading", m]) for m in ("none", "lit", "exaggerated")}
+        results[name] = (st, r)
+        e = r["exaggerated"]
+        print("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.2f | %.1f |" % (
+            name, e["load"], e["build"], r["none"]["render"], r["lit"]["render"], e["render"],
+            e["render"] / r["lit"]["render"], e["samples"] / e["render"] / CORES / 1e6))
+        sys.stdout.flush()
+
+    print("\n## Empty-space skipping on against off (exaggerated)\n")
+    print("| volume | skip s | --no-skip s | speed-up | samples with skip | samples without |")
+    print("|---|---|---|---|---|---|")
+    sparse = stack("sparse512", sparse_scene(), [])
+    for name, st in (("sparse 512^3 (>99% empty)", sparse), ("Colin27 ch2bet", results[vols[2][0]][0])):
+        on = frame(st, [])
+        off = frame(st, ["--no-skip"])
+        print("| %s | %.4f | %.4f | %.1fx | %.2f M | %.2f M |" % (name, on["render"], off["render"], off["render"] / on["render"],
+                                                               on["samples"] / 1e6, off["samples"] / 1e6))
+    print("\n## Threads (Colin27, exaggerated)\n")
+    st = results[vols[2][0]][0]
+    one = frame(st, ["--threads", "1"])
+    two = frame(st, ["--threads", "2"])
+    print("| 1 thread s | 2 threads s | speed-up |\n|---|---|---|\n| %.4f | %.4f | %.2fx |" % (one["render"], two["render"], one["render"] / two["render"]))
+
+    print("\n## Peers: the same volume, resolution, camera and sample distance\n")
+    print("vdb_render renders the stack's density windowed to [0, 1] over the same visible range (its own "
+          "single-scattering shading with shadow rays, `-step 0.5`); VTK renders the source file with "
+          "shading on, sample distance 0.5 voxel, the same opacity ramp, off screen under Xvfb. Frame times "
+          "exclude loading.\n")
+    print("| volume | exshade exaggerated s | VTK shaded s | vdb_render s | VTK / exshade | vdb_render / exshade |")
+    print("|---|---|---|---|---|---|")
+    have_vtk = shutil.which("xvfb-run") is not None
+    for name, inp, extra, src in vols[1:]:
+        st, r = results[name]
+        e = r["exaggerated"]
+        eye, look, up, fov = e["camera"]
+        lo = float(number(r"exshade_threshold_lo: ([\d.eE+-]+)", run(["vdb_print", "-m", st])))
+        hi = float(number(r"exshade_visible_p99: ([\d.eE+-]+)", run(["vdb_print", "-m", st])))
+        # vdb_render on the windowed density
+        wst = stack(name.split()[0].lower() + "-window", inp, extra + ["--window", "%g,%g" % (lo, hi), "--levels", "1"])
+        vt = []
+        for _ in range(REPEATS):
+            t = run(["vdb_render", wst, os.path.join(WORK, "vdb_render.png"), "-res", "512x512", "-step", "0.5",
+                     "-translate", eye, "-lookat", look, "-up", up, "-fov", fov, "-name", "density", "-v"])
+            vt.append(float(re.findall(r"completed in ([\d.]+) sec", t)[-1]))
+        vdb = median(vt)
+        vtk_s = float("nan")
+        if have_vtk:
+            cmd = ["xvfb-run", "-a", "/usr/bin/python3", os.path.join(os.path.dirname(__file__), "vtk_peer.py"), src,
+                   "--res", "512,512", "--step", "0.5", "--lo=" + str(lo), "--hi=" + str(hi), "--eye=" + eye, "--lookat=" + look,
+                   "--up=" + up, "--fov=" + fov, "--frames", str(REPEATS), "--png", os.path.join(WORK, "vtk-%s.png" % name.split()[0].lower())]
+            if src == UNC:
+                cmd += ["--raw", "128,128,84,62,2"]
+            vtk_s = number(r"frame_seconds=([\d.]+)", run(cmd))
+        print("| %s | %.4f | %.4f | %.4f | %.2fx | %.2fx |" % (name, e["render"], vtk_s, vdb, vtk_s / e["render"], vdb / e["render"]))
+
+
+if __name__ == "__main__":
+    main()
