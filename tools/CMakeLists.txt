@@ -1,2 +1,3 @@
 add_subdirectory(exshade-prep)
 add_subdirectory(exshade-render)
+add_subdirectory(exshade-inspect)
