@@ -9,7 +9,7 @@ function(exshade_library name)
 endfunction()
 
 exshade_library(common SOURCES common/parse.cpp common/progress.cpp DEPS Threads::Threads)
-exshade_library(io SOURCES io/volume.cpp io/formats.cpp
+exshade_library(io SOURCES io/volume.cpp io/formats.cpp io/vdb_check.cpp
                 DEPS exshade_common OpenVDB::openvdb TBB::tbb exshade_nifti exshade_teem)
 exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_common OpenVDB::openvdb)

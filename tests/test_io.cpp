@@ -1,5 +1,6 @@
 // Import: every format, voxel types, spacing, value transforms, and rejection of bad files.
 #include "common/error.h"
+#include "io/vdb_check.h"
 #include "io/volume.h"
 #include "stack/stack_file.h"
 #include "support/testing.h"
@@ -223,4 +224,30 @@ TEST(Transform, WindowAndPercentileAreAppliedAndRecorded)
     EXPECT_NE(w.valueTransform.find("percentile 10,90"), std::string::npos);
     auto wacc = w.density->getConstAccessor();
     EXPECT_NEAR(wacc.getValue({0, 0, 5}), 0.5f, 0.01f);
+}
+
+TEST(Vdb, ATruncatedFileIsRejectedWherEverItIsCut)
+{
+    // OpenVDB reads some truncated files without complaint and tries to allocate gigabytes for
+    // others; the structural check rejects every cut with one clear message.
+    const std::string dir = tst::tempDir("vdbtrunc");
+    auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(20.0f, openvdb::Vec3f(0.0f), 0.5f);
+    ls->setName("a");
+    auto b = ls->deepCopy();
+    b->setName("b");
+    openvdb::MetaMap meta;
+    meta.insertMeta("note", openvdb::StringMetadata("a file to cut"));
+    stack::writeVdbAtomically(dir + "/whole.vdb", {ls, b}, meta);
+    io::checkVdbFile(dir + "/whole.vdb"); // the whole file passes
+    std::string size;
+    tst::run("stat -c %s " + dir + "/whole.vdb", &size);
+    const long n = std::stol(size);
+    for (long cut : {10L, 60L, 100L, 300L, 1000L, n / 2, n - 1}) {
+        const std::string p = dir + "/cut" + std::to_string(cut) + ".vdb";
+        tst::run("head -c " + std::to_string(cut) + " " + dir + "/whole.vdb > " + p);
+        const auto msg = expectFileError([&] { io::checkVdbFile(p); });
+        EXPECT_NE(msg.find("cut" + std::to_string(cut) + ".vdb"), std::string::npos) << msg;
+        EXPECT_NE(msg.find("truncated"), std::string::npos) << cut << ": " << msg;
+        expectFileError([&] { io::readVdb(p, ""); });
+    }
 }

@@ -1,5 +1,6 @@
 #include "io/volume.h"
 #include "common/error.h"
+#include "io/vdb_check.h"
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tree/LeafManager.h>
@@ -88,6 +89,7 @@ openvdb::FloatGrid::Ptr gridFromDense(const float* values, const std::array<int,
 
 Volume readVdb(const std::string& path, const std::string& gridName)
 {
+    exshade::io::checkVdbFile(path);
     openvdb::GridPtrVecPtr grids;
     try {
         openvdb::io::File file(path);

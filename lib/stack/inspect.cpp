@@ -1,5 +1,6 @@
 #include "stack/inspect.h"
 #include "common/error.h"
+#include "io/vdb_check.h"
 #include "stack/stack_file.h"
 #include <openvdb/io/File.h>
 #include <openvdb/tree/LeafManager.h>
@@ -58,10 +59,11 @@ FileFacts describeFile(const std::string& path)
 {
     FileFacts facts;
     facts.path = path;
+    exshade::io::checkVdbFile(path);
     GridPtrVecPtr grids;
     MetaMap::Ptr meta;
     try {
-        io::File file(path);
+        openvdb::io::File file(path);
         file.open(false);
         meta = file.getMetadata();
         grids = file.getGrids();
@@ -187,7 +189,7 @@ std::vector<std::string> checkStack(const std::string& path, const FileFacts& fa
     // transforms: read them again (facts hold only voxel sizes) and compare with the density's
     GridPtrVecPtr grids;
     try {
-        io::File file(path);
+        openvdb::io::File file(path);
         file.open(false);
         grids = file.readAllGridMetadata();
         file.close();

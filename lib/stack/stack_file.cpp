@@ -1,5 +1,6 @@
 #include "stack/stack_file.h"
 #include "common/error.h"
+#include "io/vdb_check.h"
 #include <openvdb/io/File.h>
 #include <cerrno>
 #include <cstdio>
@@ -44,10 +45,10 @@ void writeVdbAtomically(const std::string& path, const GridCPtrVec& grids, const
 {
     const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
     try {
-        io::File file(tmp);
-        file.setCompression(io::Archive::hasBloscCompression()
-                                ? io::COMPRESS_BLOSC | io::COMPRESS_ACTIVE_MASK
-                                : io::COMPRESS_ZIP | io::COMPRESS_ACTIVE_MASK);
+        openvdb::io::File file(tmp);
+        file.setCompression(openvdb::io::Archive::hasBloscCompression()
+                                ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
+                                : openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
         file.write(grids, meta);
         file.close();
     } catch (const std::exception& e) {
@@ -110,7 +111,8 @@ void writeStack(const std::string& path, const Stack& s)
 bool isStackFile(const std::string& path)
 {
     try {
-        io::File file(path);
+        exshade::io::checkVdbFile(path);
+        openvdb::io::File file(path);
         file.open(false);
         auto meta = file.getMetadata();
         file.close();
@@ -122,10 +124,11 @@ bool isStackFile(const std::string& path)
 
 Stack readStack(const std::string& path)
 {
+    exshade::io::checkVdbFile(path);
     GridPtrVecPtr grids;
     MetaMap::Ptr meta;
     try {
-        io::File file(path);
+        openvdb::io::File file(path);
         file.open(false);
         meta = file.getMetadata();
         grids = file.getGrids();

@@ -6,6 +6,7 @@
 #include "common/parse.h"
 #include "common/progress.h"
 #include "image/image_io.h"
+#include "io/vdb_check.h"
 #include "stack/inspect.h"
 #include <nlohmann/json.hpp>
 #include <openvdb/io/File.h>
@@ -167,6 +168,7 @@ int slice(const Cli& c)
     if (axis < 0) throw UsageError("--slice: AXIS must be x, y or z, not '" + axisName + "'");
     const int index = int(parseInt("--slice", c.slice.substr(p2 + 1), -(1 << 30), 1 << 30));
     openvdb::GridBase::Ptr grid;
+    io::checkVdbFile(c.files[0]);
     try {
         openvdb::io::File file(c.files[0]);
         file.open(false);
