@@ -24,3 +24,8 @@ exshade_test(test_render_cli exshade_image)
 add_dependencies(test_render_cli exshade-prep exshade-render exshade-scenes)
 exshade_test(test_inspect_cli exshade_image nlohmann_json::nlohmann_json)
 add_dependencies(test_inspect_cli exshade-prep exshade-inspect exshade-scenes)
+
+# Benchmarks: their own targets, run by scripts/bench.sh, never by ctest.
+add_executable(bench_accuracy bench/bench_accuracy.cpp)
+target_link_libraries(bench_accuracy PRIVATE exshade_grids exshade_image)
+exshade_test(test_accuracy)

@@ -239,12 +239,13 @@ TEST(Shading, GrazingRaysAndFailureScenesRenderWithoutNaN)
     for (const char* name : names) {
         const auto s = prepStack(grids::sample(grids::sceneByName(name), {48, 48, 48}), 4, stack::Filter::Bilateral);
         for (auto model : {shading::Model::None, shading::Model::Lit, shading::Model::Toon, shading::Model::Exaggerated})
-            for (double el : {0.0, 89.9}) {
+            for (double az : {0.0, 90.0}) {
                 render::RenderOptions ro;
                 ro.model = model;
                 ro.light = glm::dvec3(0, 0, 1); // from the camera: n parallel to l on facing surfaces
                 auto cam = smallCamera(64);
-                cam.elevation = el;           // 0: the sheet z = 0 seen exactly edge-on
+                cam.azimuth = az;             // 90: the sheet z = 0 seen exactly edge-on
+                cam.elevation = 0.0;
                 const auto img = renderStack(s, ro, cam);
                 expectFinite(img, std::string(name) + " " + shading::modelName(model));
             }

@@ -44,10 +44,14 @@ Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
     const CoordBBox cb = d.evalActiveVoxelBoundingBox();
     if (cb.empty()) throw Error("the density grid has no active voxels");
     mIndexBox = BBoxd(cb.min().asVec3d(), cb.max().asVec3d());
+    // The camera frames the normal set N (the visible voxels and their 1-voxel rim), which does
+    // not depend on the estimator's radius as the stored density's box does.
+    CoordBBox fb = s.levels.empty() ? cb : s.levels[0]->evalActiveVoxelBoundingBox();
+    if (fb.empty()) fb = cb;
     mWorldMin = glm::dvec3(INFINITY);
     mWorldMax = glm::dvec3(-INFINITY);
     for (int c = 0; c < 8; ++c) {
-        const Vec3d p((c & 1) ? cb.max()[0] : cb.min()[0], (c & 2) ? cb.max()[1] : cb.min()[1], (c & 4) ? cb.max()[2] : cb.min()[2]);
+        const Vec3d p((c & 1) ? fb.max()[0] : fb.min()[0], (c & 2) ? fb.max()[1] : fb.min()[1], (c & 4) ? fb.max()[2] : fb.min()[2]);
         const Vec3d w = d.indexToWorld(p);
         mWorldMin = glm::min(mWorldMin, glm::dvec3(w[0], w[1], w[2]));
         mWorldMax = glm::max(mWorldMax, glm::dvec3(w[0], w[1], w[2]));

@@ -55,6 +55,7 @@ public:
     const openvdb::MaskGrid& occupancy() const { return *mOcc; }
     const TransferTable& table() const { return mTable; }
     const NormalPack& normals() const { return mPack; }
+    /// The world bounds the default camera frames: the normal set's (visible voxels + 1).
     glm::dvec3 worldMin() const { return mWorldMin; }
     glm::dvec3 worldMax() const { return mWorldMax; }
     openvdb::BBoxd indexBox() const { return mIndexBox; }

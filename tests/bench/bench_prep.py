@@ -2,11 +2,18 @@
 """exshade-prep benchmark: time and peak memory per estimator and filter on Colin27, its 0.5 mm
 version and the sparse 512^3 scene; bytes per stored voxel in memory and on disk.
 Prints a markdown report (the command and the machine included) on stdout."""
-import os, sys
+import os, re, sys
 sys.path.insert(0, os.path.dirname(__file__))
 from common import *
 
 REPEATS = int(os.environ.get("EXSHADE_BENCH_REPEATS", "3"))
+
+
+def mib(text):
+    m = re.search(r"peak memory\s+([\d.]+) (\w+)", text)
+    if not m:
+        sys.exit("no peak memory in:\n" + text)
+    return float(m.group(1)) * {"B": 1 / 1048576, "KiB": 1 / 1024, "MiB": 1, "GiB": 1024}[m.group(2)]
 
 
 def prep(inp, extra, out):
@@ -15,7 +22,7 @@ def prep(inp, extra, out):
         t = run([os.path.join(BIN, "exshade-prep"), inp, "-o", out, "--verbose"] + extra)
         runs.append(t)
     total = median([number(r"time total\s+([\d.]+) s", t) for t in runs])
-    peak = median([number(r"peak memory\s+([\d.]+) MiB", t) for t in runs])
+    peak = median([mib(t) for t in runs])
     t = runs[0]
     return {
         "total": total, "peak": peak,
