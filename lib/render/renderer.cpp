@@ -184,6 +184,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     const int depthDims[5] = {4096, 4096, 128, 8, 1}; // by getValueDepth + 1
     const bool needNormals = o.model != shading::Model::None;
 
+    Progress bar("render", uint64_t(tx) * ty, o.progress);
     tbb::parallel_for(tbb::blocked_range<int>(0, tx * ty), [&](const tbb::blocked_range<int>& r) {
         TileStats& ts = tstats.local();
         Trilinear<FloatGrid> dens(density);
@@ -282,8 +283,10 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                         img.normal[pi * 3 + 2] = sNormal.z / nl;
                     }
                 }
+            bar.add(1);
         }
     });
+    bar.finish();
     if (stats) {
         *stats = RenderStats{};
         for (const auto& t : tstats) {

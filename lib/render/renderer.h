@@ -30,6 +30,7 @@ struct RenderOptions {
     bool skip = true;                         ///< empty-space skipping (off: --no-skip)
     glm::dvec3 light{-1.0, 1.0, 1.0};         ///< camera space: toward the light (upper left, front)
     double termination = 0.998;               ///< early ray termination at this opacity
+    bool progress = false;                    ///< a progress bar on stderr (for work over a second)
     void validate() const;
 };
 

@@ -84,8 +84,7 @@ FileFacts describeFile(const std::string& path)
         f.indexBox = g->evalActiveVoxelBoundingBox();
         f.activeVoxels = g->activeVoxelCount();
         f.memory = g->memUsage();
-        for (auto m = g->beginMeta(); m != g->endMeta(); ++m)
-            if (m->first.rfind("exshade_", 0) == 0) f.metadata[m->first] = metaText(*m->second);
+        for (auto m = g->beginMeta(); m != g->endMeta(); ++m) f.metadata[m->first] = metaText(*m->second);
         if (!f.indexBox.empty()) {
             const BBoxd wb = g->transform().indexToWorld(f.indexBox);
             f.worldMin = wb.min();

@@ -30,7 +30,7 @@ struct GridFacts {
     Stats values;                            ///< scalars: the values; vectors: the lengths
     uint64_t zeroVectors = 0, nanCount = 0, infCount = 0;
     double minNonZeroLength = 0; ///< vectors: the shortest non-zero vector (0 when none)
-    std::map<std::string, std::string> metadata; ///< the grid's exshade_* metadata, as text
+    std::map<std::string, std::string> metadata; ///< all the grid's metadata (as vdb_print -m), as text
     std::optional<double> angleToPrevious;  ///< normal_level_i: mean angle to level i-1, degrees
 };
 

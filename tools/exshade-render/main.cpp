@@ -219,6 +219,7 @@ int main(int argc, char** argv)
                 sp.weights[i] = float(std::pow(std::max(s, 1e-3), p));
             }
         }
+        cli.render.progress = !cli.quiet;
         cli.render.validate();
 
         render::ValueFrame frame;
