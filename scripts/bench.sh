@@ -8,3 +8,13 @@ bash scripts/build.sh
 mkdir -p docs/bench
 /usr/bin/python3 tests/bench/bench_render.py | tee docs/bench/render.md
 /usr/bin/python3 tests/bench/bench_prep.py | tee docs/bench/prep.md
+# skipping: exshade's occupancy tree against OpenVDB's VolumeRayIntersector (stacks made above)
+{
+  echo "# Empty-space skipping: occupancy tree against VolumeRayIntersector"
+  echo
+  echo "Command: \`build/tests/bench_skipping out/ch2bet.vdb out/bench/sparse512.stack.vdb out/bench/unc.stack.vdb\`;"
+  echo "512x512, step 0.5, unshaded, the same lattice, table and compositing; medians of 5."
+  echo
+  build/bin/exshade-prep /usr/share/mricron/templates/ch2bet.nii.gz -o out/ch2bet.vdb --quiet
+  build/tests/bench_skipping out/ch2bet.vdb out/bench/sparse512.stack.vdb out/bench/unc.stack.vdb
+} | tee docs/bench/skipping.md
