@@ -32,15 +32,8 @@ std::string goodStack()
 /// Rewrites the good stack with `edit` applied to its grids; returns the new file's path.
 std::string plant(const std::string& name, const std::function<void(openvdb::GridPtrVec&)>& edit)
 {
-    openvdb::io::File f(goodStack());
-    f.open();
-    auto meta = f.getMetadata();
-    auto grids = f.getGrids();
-    f.close();
-    edit(*grids);
     const std::string out = dir() + "/" + name + ".vdb";
-    openvdb::GridCPtrVec c(grids->begin(), grids->end());
-    stack::writeVdbAtomically(out, c, *meta);
+    tst::rewriteVdb(goodStack(), out, edit);
     return out;
 }
 
@@ -72,9 +65,7 @@ TEST(InspectCli, CheckCatchesEveryPlantedDefect)
 {
     struct Case { std::string name, expect; std::function<void(openvdb::GridPtrVec&)> edit; };
     const Case cases[] = {
-        {"missing", "'normal_level_1' is missing", [](openvdb::GridPtrVec& g) {
-             g.erase(std::remove_if(g.begin(), g.end(), [](auto& x) { return x->getName() == "normal_level_1"; }), g.end());
-         }},
+        {"missing", "'normal_level_1' is missing", tst::withoutGrid("normal_level_1")},
         {"nan", "NaN", [](openvdb::GridPtrVec& g) {
              auto l = level(g, "normal_level_2");
              l->tree().beginValueOn().setValue(openvdb::Vec3s(NAN, 0, 0));

@@ -1,6 +1,6 @@
 // Import: every format, voxel types, spacing, value transforms, and rejection of bad files.
 #include "common/error.h"
-#include "io/vdb_check.h"
+#include "io/vdb_file.h"
 #include "io/volume.h"
 #include "stack/stack_file.h"
 #include "support/testing.h"

@@ -76,15 +76,7 @@ TEST(RenderCli, TurntableWritesNumberedFrames)
 TEST(RenderCli, AStackWithAMissingLevelFails)
 {
     const std::string bad = dir() + "/missing.vdb";
-    openvdb::io::File f(stackFile());
-    f.open();
-    auto meta = f.getMetadata();
-    auto grids = f.getGrids();
-    f.close();
-    openvdb::GridCPtrVec keep;
-    for (auto& g : *grids)
-        if (g->getName() != "normal_level_1") keep.push_back(g);
-    stack::writeVdbAtomically(bad, keep, *meta);
+    tst::rewriteVdb(stackFile(), bad, tst::withoutGrid("normal_level_1"));
     expectFailure(bad, dir() + "/missing.exr", "normal_level_1");
 }
 

@@ -198,15 +198,7 @@ TEST(StackFile, AMissingLevelIsReported)
     const std::string dir = tst::tempDir("stackmissing");
     stack::writeStack(dir + "/s.vdb", r.stack);
     // rewrite without level 2, keeping the metadata that promises 3 levels
-    openvdb::io::File f(dir + "/s.vdb");
-    f.open();
-    auto meta = f.getMetadata();
-    auto grids = f.getGrids();
-    f.close();
-    openvdb::GridCPtrVec keep;
-    for (auto& g : *grids)
-        if (g->getName() != "normal_level_2") keep.push_back(g);
-    stack::writeVdbAtomically(dir + "/s.vdb", keep, *meta);
+    tst::rewriteVdb(dir + "/s.vdb", dir + "/s.vdb", tst::withoutGrid("normal_level_2"));
     try {
         stack::readStack(dir + "/s.vdb");
         FAIL() << "no error";

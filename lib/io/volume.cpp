@@ -1,6 +1,6 @@
 #include "io/volume.h"
 #include "common/error.h"
-#include "io/vdb_check.h"
+#include "io/vdb_file.h"
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tree/LeafManager.h>
@@ -89,16 +89,7 @@ openvdb::FloatGrid::Ptr gridFromDense(const float* values, const std::array<int,
 
 Volume readVdb(const std::string& path, const std::string& gridName)
 {
-    exshade::io::checkVdbFile(path);
-    openvdb::GridPtrVecPtr grids;
-    try {
-        openvdb::io::File file(path);
-        file.open(/*delayLoad=*/false);
-        grids = file.getGrids();
-        file.close();
-    } catch (const std::exception& e) {
-        throw FileError(path, std::string("cannot read as OpenVDB: ") + e.what());
-    }
+    const openvdb::GridPtrVecPtr grids = readVdbFile(path).grids;
     openvdb::GridBase::Ptr chosen;
     std::string names;
     for (const auto& g : *grids) {

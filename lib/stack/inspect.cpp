@@ -1,6 +1,6 @@
 #include "stack/inspect.h"
 #include "common/error.h"
-#include "io/vdb_check.h"
+#include "io/vdb_file.h"
 #include "stack/stack_file.h"
 #include <openvdb/io/File.h>
 #include <openvdb/tree/LeafManager.h>
@@ -59,18 +59,9 @@ FileFacts describeFile(const std::string& path)
 {
     FileFacts facts;
     facts.path = path;
-    exshade::io::checkVdbFile(path);
-    GridPtrVecPtr grids;
-    MetaMap::Ptr meta;
-    try {
-        openvdb::io::File file(path);
-        file.open(false);
-        meta = file.getMetadata();
-        grids = file.getGrids();
-        file.close();
-    } catch (const std::exception& e) {
-        throw FileError(path, std::string("cannot read as OpenVDB: ") + e.what());
-    }
+    auto contents = exshade::io::readVdbFile(path);
+    const GridPtrVecPtr grids = contents.grids;
+    const MetaMap::Ptr meta = contents.metadata;
     for (auto it = meta->beginMeta(); it != meta->endMeta(); ++it) facts.metadata[it->first] = metaText(*it->second);
     facts.isStack = facts.metadata.count("exshade_format_version") > 0;
     std::map<std::string, Vec3SGrid::Ptr> levels;

@@ -1,6 +1,6 @@
 #include "stack/stack_file.h"
 #include "common/error.h"
-#include "io/vdb_check.h"
+#include "io/vdb_file.h"
 #include <openvdb/io/File.h>
 #include <cerrno>
 #include <cstdio>
@@ -124,18 +124,9 @@ bool isStackFile(const std::string& path)
 
 Stack readStack(const std::string& path)
 {
-    exshade::io::checkVdbFile(path);
-    GridPtrVecPtr grids;
-    MetaMap::Ptr meta;
-    try {
-        openvdb::io::File file(path);
-        file.open(false);
-        meta = file.getMetadata();
-        grids = file.getGrids();
-        file.close();
-    } catch (const std::exception& e) {
-        throw FileError(path, std::string("cannot read as OpenVDB: ") + e.what());
-    }
+    auto contents = exshade::io::readVdbFile(path);
+    const GridPtrVecPtr grids = contents.grids;
+    const MetaMap::Ptr meta = contents.metadata;
     Stack s;
     StackInfo& in = s.info;
     if (!(*meta)["exshade_format_version"]) throw FileError(path, "is not an exshade stack (no exshade_format_version)");

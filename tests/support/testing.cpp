@@ -1,4 +1,6 @@
 #include "support/testing.h"
+#include "stack/stack_file.h"
+#include <openvdb/io/File.h>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -52,6 +54,24 @@ AngleStats voxelError(const openvdb::Vec3SGrid& field, const grids::Scene& scene
         errs.push_back(angleDeg(openvdb::Vec3d(*it), g));
     }
     return stats(errs);
+}
+
+void rewriteVdb(const std::string& src, const std::string& dst, const std::function<void(openvdb::GridPtrVec&)>& edit)
+{
+    openvdb::io::File f(src);
+    f.open();
+    auto meta = f.getMetadata();
+    auto grids = f.getGrids();
+    f.close();
+    edit(*grids);
+    stack::writeVdbAtomically(dst, openvdb::GridCPtrVec(grids->begin(), grids->end()), *meta);
+}
+
+std::function<void(openvdb::GridPtrVec&)> withoutGrid(const std::string& name)
+{
+    return [name](openvdb::GridPtrVec& g) {
+        g.erase(std::remove_if(g.begin(), g.end(), [&](const auto& x) { return x->getName() == name; }), g.end());
+    };
 }
 
 std::string tempDir(const std::string& name)

@@ -2,6 +2,7 @@
 #pragma once
 #include "grids/scenes.h"
 #include <openvdb/openvdb.h>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,12 @@ double angleDeg(const openvdb::Vec3d& a, const openvdb::Vec3d& b);
 /// at least `margin` (world units) inside the scene's domain (the box border has no outside data).
 AngleStats voxelError(const openvdb::Vec3SGrid& field, const grids::Scene& scene, double lo, double hi,
                       double margin = 0.0);
+
+/// Copies the .vdb `src` to `dst` (file metadata kept) with `edit` applied to its grids: how the
+/// tests plant defects in a good stack.
+void rewriteVdb(const std::string& src, const std::string& dst, const std::function<void(openvdb::GridPtrVec&)>& edit);
+/// `edit` for rewriteVdb that drops the grid called `name`.
+std::function<void(openvdb::GridPtrVec&)> withoutGrid(const std::string& name);
 
 /// A fresh directory under the build's temp area.
 std::string tempDir(const std::string& name);

@@ -5,8 +5,9 @@
 #include "common/error.h"
 #include "common/parse.h"
 #include "common/progress.h"
+#include "common/tool.h"
 #include "image/image_io.h"
-#include "io/vdb_check.h"
+#include "io/vdb_file.h"
 #include "stack/inspect.h"
 #include <nlohmann/json.hpp>
 #include <openvdb/io/File.h>
@@ -182,30 +183,22 @@ int slice(const Cli& c)
     return 0;
 }
 
+int inspectAll(const Cli& cli);
+
 } // namespace
 
 int main(int argc, char** argv)
 {
-    Cli cli;
-    try {
-        cli = parse(argc, argv);
-    } catch (const Error& e) {
-        std::fprintf(stderr, "exshade-inspect: error: %s\n", e.what());
-        return 2;
-    }
+    return runTool("exshade-inspect", [&] { return inspectAll(parse(argc, argv)); });
+}
+
+namespace {
+
+int inspectAll(const Cli& cli)
+{
     if (cli.help) { printHelp(); return 0; }
     openvdb::initialize();
-    if (!cli.slice.empty()) {
-        try {
-            return slice(cli);
-        } catch (const UsageError& e) {
-            std::fprintf(stderr, "exshade-inspect: error: %s\n", e.what());
-            return 2;
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "exshade-inspect: error: %s\n", e.what());
-            return 1;
-        }
-    }
+    if (!cli.slice.empty()) return slice(cli);
     int status = 0;
     json all = json::array();
     for (const auto& path : cli.files) {
@@ -239,3 +232,5 @@ int main(int argc, char** argv)
     if (cli.asJson) std::printf("%s\n", json({{"exshade_inspect_version", 1}, {"files", all}}).dump(2).c_str());
     return status;
 }
+
+} // namespace

@@ -3,8 +3,8 @@
 #include "common/error.h"
 #include "common/parse.h"
 #include "common/progress.h"
+#include "common/tool.h"
 #include "stack/prepare.h"
-#include <tbb/global_control.h>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -127,26 +127,12 @@ Cli parse(int argc, char** argv)
 
 int main(int argc, char** argv)
 {
-    Cli cli;
-    try {
-        cli = parse(argc, argv);
-    } catch (const Error& e) {
-        std::fprintf(stderr, "exshade-prep: error: %s\n", e.what());
-        return 2;
-    }
-    if (cli.help) { printHelp(); return 0; }
-    try {
+    return runTool("exshade-prep", [&] {
+        const Cli cli = parse(argc, argv);
+        if (cli.help) { printHelp(); return 0; }
         openvdb::initialize();
-        std::unique_ptr<tbb::global_control> threads;
-        if (cli.prep.threads > 0)
-            threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, cli.prep.threads);
-        // Fail on an unwritable output before doing the work.
-        {
-            const std::string dir = cli.output.find('/') == std::string::npos ? "." : cli.output.substr(0, cli.output.rfind('/') + 1);
-            struct stat st;
-            if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-                throw FileError(cli.output, "cannot write: directory '" + dir + "' does not exist");
-        }
+        const ThreadLimit threads(cli.prep.threads);
+        requireDirectoryFor(cli.output); // fail on an unwritable output before doing the work
         Timer total;
         auto r = stack::prepareFile(cli.input, cli.prep);
         r.stack.info.toolVersion = std::string("exshade-prep ") + EXSHADE_VERSION;
@@ -186,11 +172,5 @@ int main(int argc, char** argv)
             }
         }
         return 0;
-    } catch (const UsageError& e) {
-        std::fprintf(stderr, "exshade-prep: error: %s\n", e.what());
-        return 2;
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "exshade-prep: error: %s\n", e.what());
-        return 1;
-    }
+    });
 }

@@ -4,14 +4,13 @@
 #include "common/error.h"
 #include "common/parse.h"
 #include "common/progress.h"
+#include "common/tool.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
 #include "stack/prepare.h"
-#include <tbb/global_control.h>
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <sys/stat.h>
 
 using namespace exshade;
 
@@ -152,14 +151,6 @@ Cli parse(int argc, char** argv)
     return c;
 }
 
-void checkDirectory(const std::string& path)
-{
-    const std::string dir = path.find('/') == std::string::npos ? "." : path.substr(0, path.rfind('/') + 1);
-    struct stat st;
-    if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-        throw FileError(path, "cannot write: directory '" + dir + "' does not exist");
-}
-
 std::string frameName(const std::string& path, int i)
 {
     const auto dot = path.rfind('.');
@@ -172,21 +163,13 @@ std::string frameName(const std::string& path, int i)
 
 int main(int argc, char** argv)
 {
-    Cli cli;
-    try {
-        cli = parse(argc, argv);
-    } catch (const Error& e) {
-        std::fprintf(stderr, "exshade-render: error: %s\n", e.what());
-        return 2;
-    }
-    if (cli.help) { printHelp(); return 0; }
-    try {
+    return runTool("exshade-render", [&] {
+        Cli cli = parse(argc, argv);
+        if (cli.help) { printHelp(); return 0; }
         openvdb::initialize();
-        std::unique_ptr<tbb::global_control> threads;
-        if (cli.threads > 0)
-            threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, cli.threads);
-        checkDirectory(cli.output);
-        if (!cli.preview.empty()) checkDirectory(cli.preview);
+        const ThreadLimit threads(cli.threads);
+        requireDirectoryFor(cli.output);
+        if (!cli.preview.empty()) requireDirectoryFor(cli.preview);
 
         Timer t;
         stack::Stack st;
@@ -281,11 +264,5 @@ int main(int argc, char** argv)
             }
         }
         return 0;
-    } catch (const UsageError& e) {
-        std::fprintf(stderr, "exshade-render: error: %s\n", e.what());
-        return 2;
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "exshade-render: error: %s\n", e.what());
-        return 1;
-    }
+    });
 }

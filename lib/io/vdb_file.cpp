@@ -1,4 +1,5 @@
-#include "io/vdb_check.h"
+#include "io/vdb_file.h"
+#include <openvdb/io/File.h>
 #include "common/error.h"
 #include <cerrno>
 #include <cstdint>
@@ -104,6 +105,22 @@ void checkVdbFile(const std::string& path)
         }
         r.seek(uint64_t(endPos));
     }
+}
+
+VdbContents readVdbFile(const std::string& path)
+{
+    checkVdbFile(path);
+    VdbContents c;
+    try {
+        openvdb::io::File file(path);
+        file.open(/*delayLoad=*/false);
+        c.metadata = file.getMetadata();
+        c.grids = file.getGrids();
+        file.close();
+    } catch (const std::exception& e) {
+        throw FileError(path, std::string("cannot read as OpenVDB: ") + e.what());
+    }
+    return c;
 }
 
 } // namespace exshade::io
