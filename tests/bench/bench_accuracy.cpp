@@ -117,7 +117,6 @@ int main(int argc, char** argv)
                                 {grids::sphere(), 64}, {grids::torus(), 64}};
         for (const auto& c : cases)
             for (double noise : {0.0, 0.005, 0.01, 0.02, 0.05}) {
-                if (c.n == 161 && noise > 0) continue; // the noise sweep runs at 41, 81 and 64
                 const auto vol = grids::sample(c.s, {c.n, c.n, c.n}, noise);
                 const double h = 2.0 / (c.n - 1);
                 const auto pts = surfacePoints(c.s, h, 20000, 0.05);

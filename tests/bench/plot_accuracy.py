@@ -28,7 +28,7 @@ for e in EST:
     for r in pts:
         ax[0].annotate("%s %s" % (r["scene"][:6], r["size"]), (float(r["ns_per_voxel"]), float(r["mean_deg"])),
                        fontsize=6, alpha=0.7)
-ax[0].set_xlabel("ns per voxel (2 cores)")
+ax[0].set_xlabel("ms per million voxels (= ns per voxel), 2 cores")
 ax[0].set_ylabel("mean angular error, degrees (off-grid, trilinear)")
 ax[0].set_yscale("log")
 ax[0].set_title("accuracy against speed, no noise")
