@@ -2,6 +2,7 @@
 #include "common/error.h"
 #include "io/vdb_file.h"
 #include "io/volume.h"
+#include <nifti1_io.h>
 #include "stack/stack_file.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
@@ -58,6 +59,32 @@ TEST(Nifti, ReadsColin27WithSpacingAndRange)
     EXPECT_EQ(hi, 133.0f);
     EXPECT_EQ(v.density->getGridClass(), openvdb::GRID_FOG_VOLUME);
     EXPECT_EQ(v.density->getName(), "density");
+    EXPECT_EQ(v.up, (std::array<double, 3>{0.0, 0.0, 1.0})) << "Colin27's k axis points superior";
+}
+
+TEST(Nifti, UpFollowsTheOrientationMatrix)
+{
+    // a coronal-like file whose j index axis points to the subject's top (and k to the back)
+    const std::string dir = tst::tempDir("niftiup");
+    std::vector<float> vals(4 * 5 * 6, 1.0f);
+    vals[7] = 2.0f;
+    auto g = io::gridFromDense(vals.data(), {4, 5, 6}, {1, 1, 1}, "mem");
+    io::writeDense(dir + "/c.nii", *g, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(3, 4, 5)), "nii");
+    {
+        nifti_image* nim = nifti_image_read((dir + "/c.nii").c_str(), 1);
+        ASSERT_TRUE(nim);
+        nim->sform_code = 1;
+        for (int r = 0; r < 4; ++r)
+            for (int c = 0; c < 4; ++c) nim->sto_xyz.m[r][c] = 0.0f;
+        nim->sto_xyz.m[0][0] = 1.0f;  // i -> x (right)
+        nim->sto_xyz.m[2][1] = 1.0f;  // j -> z (superior)
+        nim->sto_xyz.m[1][2] = -1.0f; // k -> -y (posterior)
+        nim->sto_xyz.m[3][3] = 1.0f;
+        nifti_image_write(nim);
+        nifti_image_free(nim);
+    }
+    const auto v = io::readNifti(dir + "/c.nii");
+    EXPECT_EQ(v.up, (std::array<double, 3>{0.0, 1.0, 0.0}));
 }
 
 TEST(Nifti, AnisotropicSpacingSurvivesWriteAndRead)

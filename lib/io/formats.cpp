@@ -121,13 +121,31 @@ Volume readNifti(const std::string& path)
     std::array<double, 3> spacing{std::fabs(nim->dx), std::fabs(nim->dy), std::fabs(nim->dz)};
     for (double& s : spacing)
         if (!(std::isfinite(s) && s > 0.0)) s = 1.0;
+    // exshade keeps the world axis-aligned with the voxel grid (index times spacing); the file's
+    // orientation (sform, else qform) only says which index axis points to the subject's top
+    // (RAS +z, "superior"), which becomes the viewer's up. Without one: +k.
+    std::array<double, 3> up{0.0, 0.0, 1.0};
+    if (nim->sform_code > 0 || nim->qform_code > 0) {
+        const mat44& m = nim->sform_code > 0 ? nim->sto_xyz : nim->qto_xyz;
+        int best = 2;
+        double bestZ = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double len = std::sqrt(double(m.m[0][a]) * m.m[0][a] + double(m.m[1][a]) * m.m[1][a] + double(m.m[2][a]) * m.m[2][a]);
+            const double z = len > 0 ? m.m[2][a] / len : 0.0; // the z (superior) part of index axis a
+            if (std::fabs(z) > std::fabs(bestZ)) { bestZ = z; best = a; }
+        }
+        if (std::fabs(bestZ) > 0.5) {
+            up = {0.0, 0.0, 0.0};
+            up[best] = bestZ > 0 ? 1.0 : -1.0;
+        }
+    }
     nim.reset();
     Volume v;
     v.density = gridFromDense(values.data(), dims, spacing, path);
     v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
     v.source = path;
     v.format = "nifti";
-    v.up = {0.0, 0.0, 1.0};
+    v.up = up;
     return v;
 }
 

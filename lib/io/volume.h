@@ -38,7 +38,8 @@ struct Volume {
     std::string source;        ///< the path read
     std::string format;        ///< "vdb", "nifti", "nrrd", "raw"
     std::string valueTransform = "none"; ///< "none", "window LO,HI", "percentile P,Q -> LO,HI"
-    /// The world axis that points "up" for a viewer: +z for NIfTI (RAS: superior), +y otherwise.
+    /// The world axis that points "up" for a viewer: for NIfTI the index axis closest to the
+    /// subject's superior direction (from the sform or qform; +z without one), +y otherwise.
     std::array<double, 3> up{0.0, 1.0, 0.0};
 };
 
