@@ -48,7 +48,9 @@ struct RenderStats {
     double seconds = 0;
 };
 
-/// What the renderer reads: a stack, with the skipping tree built for one transfer function.
+/// What the renderer reads: a stack, with the skipping tree built for one transfer function and
+/// the normal levels interleaved. Holds a reference: the stack must outlive the Scene. Read-only
+/// after construction (render() may run on several threads or frames).
 class Scene {
 public:
     Scene(const stack::Stack& stack, const TransferFunction& tf, double step);

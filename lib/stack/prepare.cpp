@@ -1,6 +1,7 @@
 #include "stack/prepare.h"
 #include "common/error.h"
 #include "common/progress.h"
+#include <algorithm>
 #include <cmath>
 
 namespace exshade::stack {
@@ -29,19 +30,12 @@ PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
     auto grad = gradient::estimate(*c.density, *c.normals, volume.dataBox, o.estimator);
     lap("gradient " + gradient::estimatorName(o.estimator));
 
-    const double minSpacing = c.density->voxelSize()[0] < c.density->voxelSize()[1]
-                                  ? std::min(c.density->voxelSize()[0], c.density->voxelSize()[2])
-                                  : std::min(c.density->voxelSize()[1], c.density->voxelSize()[2]);
+    const openvdb::Vec3d vs = c.density->voxelSize();
+    const double minSpacing = std::min({vs[0], vs[1], vs[2]});
     const float minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
     auto level0 = gradient::normalize(*grad, minLength);
     Progress bar("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
-    std::vector<openvdb::Vec3SGrid::Ptr> levels{level0};
-    for (int i = 0; i + 1 < o.smooth.levels; ++i) {
-        auto next = smoothLevel(*levels.back(), c.density.get(), o.smooth, levelStride(i));
-        next->setName("normal_level_" + std::to_string(i + 1));
-        levels.push_back(next);
-        bar.add(1);
-    }
+    const auto levels = buildLevels(level0, c.density.get(), o.smooth, [&] { bar.add(1); });
     bar.finish();
     lap("smooth " + filterName(o.smooth.filter) + " x" + std::to_string(o.smooth.levels - 1));
 

@@ -205,7 +205,8 @@ Vec3SGrid::Ptr smoothLevel(const Vec3SGrid& in, const FloatGrid* density, const 
     return z;
 }
 
-std::vector<Vec3SGrid::Ptr> buildLevels(Vec3SGrid::Ptr level0, const FloatGrid* density, const SmoothOptions& o)
+std::vector<Vec3SGrid::Ptr> buildLevels(Vec3SGrid::Ptr level0, const FloatGrid* density, const SmoothOptions& o,
+                                        const std::function<void()>& onLevel)
 {
     o.validate();
     std::vector<Vec3SGrid::Ptr> levels{level0};
@@ -214,6 +215,7 @@ std::vector<Vec3SGrid::Ptr> buildLevels(Vec3SGrid::Ptr level0, const FloatGrid* 
         auto next = smoothLevel(*levels.back(), density, o, levelStride(i));
         next->setName("normal_level_" + std::to_string(i + 1));
         levels.push_back(next);
+        if (onLevel) onLevel();
     }
     return levels;
 }

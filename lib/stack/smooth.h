@@ -10,6 +10,7 @@
 // (no information) contribute nothing. Never NaN. Thread-safe: reads only its inputs.
 #pragma once
 #include <openvdb/openvdb.h>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -38,8 +39,10 @@ openvdb::Vec3SGrid::Ptr smoothLevel(const openvdb::Vec3SGrid& in, const openvdb:
                                     const SmoothOptions& o, int stride);
 
 /// All levels from level 0 (which is returned first, shared). Named normal_level_i.
+/// `onLevel` (optional) is called after each level is made (for a progress bar).
 std::vector<openvdb::Vec3SGrid::Ptr> buildLevels(openvdb::Vec3SGrid::Ptr level0,
                                                  const openvdb::FloatGrid* density,
-                                                 const SmoothOptions& o);
+                                                 const SmoothOptions& o,
+                                                 const std::function<void()>& onLevel = {});
 
 } // namespace exshade::stack
