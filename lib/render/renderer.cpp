@@ -141,8 +141,10 @@ namespace {
 
 inline glm::vec3 shadingNormal(const Vec3s& g)
 {
-    const float len = g.length();
-    return len > 1e-6f ? glm::vec3(-g[0], -g[1], -g[2]) / len : glm::vec3(0.0f);
+    const float len2 = g.lengthSqr();
+    if (!(len2 > 1e-12f)) return glm::vec3(0.0f);
+    const float inv = -1.0f / std::sqrt(len2);
+    return glm::vec3(g[0] * inv, g[1] * inv, g[2] * inv);
 }
 
 struct TileStats {
