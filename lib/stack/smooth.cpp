@@ -92,6 +92,7 @@ Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std
 struct Neighbourhood {
     int stride = 1, len = 0;
     std::vector<Vec3s> n;
+    std::vector<float> nx, ny, nz; ///< the same normals, one array per component (zero where invalid)
     std::vector<float> rho;
     std::vector<uint8_t> valid;
 
@@ -103,6 +104,9 @@ struct Neighbourhood {
         len = stride < 8 ? 8 + 4 * stride : 40;
         const size_t total = size_t(len) * len * len;
         n.resize(total);
+        nx.resize(total);
+        ny.resize(total);
+        nz.resize(total);
         valid.resize(total);
         if (dacc) rho.resize(total);
         size_t i = 0;
@@ -113,11 +117,21 @@ struct Neighbourhood {
                     Vec3s m;
                     const bool on = acc.probeValue(p, m) && !(m == Vec3s(0.0f));
                     valid[i] = on;
+                    if (!on) m = Vec3s(0.0f);
                     n[i] = m;
+                    nx[i] = m[0];
+                    ny[i] = m[1];
+                    nz[i] = m[2];
                     if (dacc) rho[i] = on ? dacc->getValue(p) : 0.0f;
                 }
     }
     size_t at(int x, int y, int z) const { return (size_t(z) * len + y) * len + x; }
+    /// The buffer offset of tap (dx, dy, dz) from its centre: the same for every voxel of the leaf.
+    long offset(int dx, int dy, int dz) const
+    {
+        const int step = stride < 8 ? stride : 8;
+        return (long(dz) * len + dy) * len * step + long(dx) * step;
+    }
 };
 
 Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, int stride)
@@ -141,6 +155,14 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
         thread_local Neighbourhood nb;
         nb.stride = stride;
         nb.gather(leaf.origin(), acc, dacc ? &*dacc : nullptr);
+        long tapOffset[125];
+        float tapWeight[125];
+        for (int dz = -2, t = 0; dz <= 2; ++dz)
+            for (int dy = -2; dy <= 2; ++dy)
+                for (int dx = -2; dx <= 2; ++dx, ++t) {
+                    tapOffset[t] = nb.offset(dx, dy, dz);
+                    tapWeight[t] = ws[dz + 2] * ws[dy + 2] * ws[dx + 2];
+                }
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const Coord l = it.getCoord() - leaf.origin();
             const size_t ci = nb.at(nb.index(l[0], 0), nb.index(l[1], 0), nb.index(l[2], 0));
@@ -150,6 +172,29 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
             const float rho = joint ? nb.rho[ci] : 0.0f;
             Vec3s sum(0.0f);
             float wsum = 0.0f;
+            if (hasN && !joint) {
+                // the common case, branch-free over the 125 taps: a tap with no normal (zero) or
+                // one facing away gets weight 0 through c <= 0
+                const float* X = nb.nx.data() + ci;
+                const float* Y = nb.ny.data() + ci;
+                const float* Z = nb.nz.data() + ci;
+                float sx = 0, sy = 0, sz = 0;
+                for (int t = 0; t < 125; ++t) {
+                    const long o = tapOffset[t];
+                    const float mx = X[o], my = Y[o], mz = Z[o];
+                    const float c = mx * n[0] + my * n[1] + mz * n[2];
+                    const float f = std::clamp(c, 0.0f, 1.0f) * kLut;
+                    const int i0 = int(f);
+                    const float r = rangeLut[i0] + (f - float(i0)) * (rangeLut[i0 + 1] - rangeLut[i0]);
+                    const float w = c > 0.0f ? tapWeight[t] * r : 0.0f;
+                    sx += w * mx;
+                    sy += w * my;
+                    sz += w * mz;
+                    wsum += w;
+                }
+                it.setValue(finish(Vec3s(sx, sy, sz), wsum, n));
+                continue;
+            }
             for (int dz = -2; dz <= 2; ++dz) {
                 const int z = nb.index(l[2], dz);
                 for (int dy = -2; dy <= 2; ++dy) {
