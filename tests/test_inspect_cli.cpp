@@ -56,7 +56,7 @@ TEST(InspectCli, ReportsTheFactsOfAKnownStack)
     std::string out;
     ASSERT_EQ(inspect(goodStack() + " --check", &out), 0) << out;
     for (const char* s : {"exshade stack, 5 grid(s)", "density  float  class fog volume", "normal_level_2  vec3s",
-                          "vector type covariant normalize", "exshade_estimator: cd4", "exshade_filter: bilateral",
+                          "vector type covariant normalize", "exshade_estimator: bspline", "exshade_filter: bilateral",
                           "mean angle to the previous level", "check: ok", "percentiles", "bytes per active voxel"})
         EXPECT_NE(out.find(s), std::string::npos) << s << "\n" << out;
 }

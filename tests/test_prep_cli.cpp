@@ -81,7 +81,7 @@ TEST(PrepCli, HelpListsEveryOptionWithItsDefault)
                             "--threads", "--half", "--verbose", "--quiet", "--dims", "--type", "--offset",
                             "--endian", "--spacing", "--window", "--grid"})
         EXPECT_NE(log.find(opt), std::string::npos) << opt;
-    EXPECT_NE(log.find("default: cd4"), std::string::npos);
+    EXPECT_NE(log.find("default: bspline"), std::string::npos);
     EXPECT_NE(log.find("default: bilateral"), std::string::npos);
 }
 

@@ -5,6 +5,7 @@
 #include "stack/prepare.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 #include <algorithm>
 #include <cmath>
 
@@ -205,5 +206,21 @@ TEST(StackFile, AMissingLevelIsReported)
     } catch (const FileError& e) {
         EXPECT_NE(std::string(e.what()).find("normal_level_2"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("s.vdb"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Determinism, OneThreadAndAllThreadsMakeTheSameStack)
+{
+    const auto vol = grids::sample(grids::torus(), {48, 48, 48});
+    stack::PrepResult one, all;
+    tbb::task_arena single(1);
+    single.execute([&] { one = prep(vol, stack::Filter::Bilateral); });
+    all = prep(vol, stack::Filter::Bilateral);
+    for (size_t i = 0; i < one.stack.levels.size(); ++i) {
+        auto acc = all.stack.levels[i]->getConstAccessor();
+        size_t n = 0;
+        for (auto it = one.stack.levels[i]->cbeginValueOn(); it; ++it, ++n)
+            ASSERT_EQ(*it, acc.getValue(it.getCoord())) << "level " << i;
+        EXPECT_EQ(n, all.stack.levels[i]->activeVoxelCount());
     }
 }

@@ -17,7 +17,7 @@ namespace exshade::stack {
 struct PrepOptions {
     io::ImportOptions import;
     classify::Options classify;
-    gradient::Estimator estimator = gradient::Estimator::CD4;
+    gradient::Estimator estimator = gradient::Estimator::BSPLINE; ///< see docs/METHOD.md, section 3
     SmoothOptions smooth;
     bool half = false;
     int threads = 0;            ///< 0: all cores

@@ -44,8 +44,8 @@ def main():
     print("| volume | estimator | filter | levels | visible voxels | stored voxels | total s | smooth s | ns per stored voxel | peak MiB | B/voxel in memory | B/voxel on disk |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     cases = [("Colin27 ch2bet (1 mm)", COLIN, e, f) for e in ("cd", "cd4", "lr4d", "bspline") for f in ("gaussian", "bilateral")]
-    cases += [("Colin27 ch2better (0.5 mm)", COLIN_HALF_MM, "cd4", f) for f in ("gaussian", "bilateral")]
-    cases += [("sparse 512^3", sparse_scene(), "cd4", f) for f in ("gaussian", "bilateral")]
+    cases += [("Colin27 ch2better (0.5 mm)", COLIN_HALF_MM, "bspline", f) for f in ("gaussian", "bilateral")]
+    cases += [("sparse 512^3", sparse_scene(), "bspline", f) for f in ("gaussian", "bilateral")]
     results = {}
     for name, inp, est, filt in cases:
         r = prep(inp, ["--estimator", est, "--filter", filt, "--levels", "4"], out)
@@ -59,12 +59,12 @@ def main():
     print("|---|---|---|")
     for name, inp in (("Colin27 ch2bet (1 mm)", COLIN), ("sparse 512^3", sparse_scene())):
         h = prep(inp, ["--half"], out)
-        f = results[(name, "cd4", "bilateral")]
+        f = results[(name, "bspline", "bilateral")]
         print("| %s | %.1f | %.1f |" % (name, f["disk"], h["disk"]))
-    c = results[("Colin27 ch2bet (1 mm)", "cd4", "bilateral")]
-    b = results[("Colin27 ch2better (0.5 mm)", "cd4", "bilateral")]
-    s = results[("sparse 512^3", "cd4", "bilateral")]
-    print("\n## Against the targets (cd4, bilateral, 4 levels)\n")
+    c = results[("Colin27 ch2bet (1 mm)", "bspline", "bilateral")]
+    b = results[("Colin27 ch2better (0.5 mm)", "bspline", "bilateral")]
+    s = results[("sparse 512^3", "bspline", "bilateral")]
+    print("\n## Against the targets (the defaults: bspline, bilateral, 4 levels)\n")
     print("- Colin27 1 mm: %.2f s (target <= 5 s)." % c["total"])
     print("- Colin27 0.5 mm: %.2f s = %.1fx the 1 mm time for %.1fx the stored voxels (target <= 9x)." % (
         b["total"], b["total"] / c["total"], b["stored"] / c["stored"]))

@@ -44,7 +44,7 @@ def main():
     ]
     print("# exshade-render benchmark\n")
     print("Command: `tests/bench/bench_render.py` (via `scripts/bench.sh`); 512x512, step 0.5 voxel, "
-          "4 normal levels (bilateral, cd4), default camera and transfer function; %d runs per figure, medians." % REPEATS)
+          "4 normal levels (bilateral, bspline: the defaults), default camera and transfer function; %d runs per figure, medians." % REPEATS)
     print("Machine: %s.\n" % machine())
     print("## Frame time per shading model\n")
     print("| volume | load s | build s | none s | lit s | exaggerated s | exaggerated / lit | M samples/s per core (exaggerated) |")
