@@ -202,7 +202,9 @@ TEST(Shading, ScaleTermsVanishOnAPlaneButTheBaseCoatDoesNot)
         const float base = shading::clamp1(p.exaggeration * glm::dot(n, l));
         const float expect = p.ambient + (1 - p.ambient) * (0.5f + 0.5f * base * p.baseWeight / (3 + p.baseWeight));
         ASSERT_NEAR(e, expect, 1e-5f);
-        if (std::fabs(glm::dot(n, l)) > 0.2f) ASSERT_GT(std::fabs(e - (p.ambient + (1 - p.ambient) * 0.5f)), 0.05f);
+        if (std::fabs(glm::dot(n, l)) > 0.2f) {
+            ASSERT_GT(std::fabs(e - (p.ambient + (1 - p.ambient) * 0.5f)), 0.05f);
+        }
     }
 }
 
@@ -303,6 +305,8 @@ TEST(TransferFunction, PiecewiseLinearAndSkippingTableAgree)
         for (float b = a; b < 50; b += 1.13f) {
             bool any = false;
             for (float v = a; v <= b; v += 0.01f) any |= table(v)[3] > 0.0f;
-            if (any) ASSERT_TRUE(table.anyVisible(a, b)) << a << " " << b;
+            if (any) {
+                ASSERT_TRUE(table.anyVisible(a, b)) << a << " " << b;
+            }
         }
 }

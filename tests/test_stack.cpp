@@ -112,8 +112,9 @@ TEST(Degenerate, ThinShellPlateauAndSheetGiveNoNaN)
             for (const auto& l : r.stack.levels) {
                 size_t zeros = 0;
                 expectUnitOrZero(*l, &zeros);
-                if (std::string(name) == "plateau" && l == r.stack.levels[0])
+                if (std::string(name) == "plateau" && l == r.stack.levels[0]) {
                     EXPECT_GT(zeros, 1000u) << "the plateau's inside has no gradient";
+                }
             }
         }
 }

@@ -21,7 +21,6 @@ Camera::Camera(const CameraOptions& o, const glm::dvec3& boxMin, const glm::dvec
     const double radius = std::max(1e-9, 0.5 * glm::length(boxMax - boxMin));
     mTanHalf = std::tan(0.5 * o.fov * M_PI / 180.0);
     const double aspect = double(mW) / double(mH);
-    const double fit = mTanHalf * std::min(1.0, aspect); // the narrower half-angle's tangent
     glm::dvec3 up = glm::normalize(o.up.value_or(volumeUp));
     glm::dvec3 target = o.lookat.value_or(centre);
     if (o.eye) {
@@ -47,7 +46,6 @@ Camera::Camera(const CameraOptions& o, const glm::dvec3& boxMin, const glm::dvec
             }
         }
         if (o.distance) dist = *o.distance;
-        (void)fit;
         mEye = target + dist * dir;
     }
     if (glm::length(target - mEye) < 1e-12) throw UsageError("--eye and --lookat must differ");

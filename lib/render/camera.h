@@ -34,7 +34,6 @@ public:
     const glm::dvec3& eye() const { return mEye; }
     /// Camera-space (x right, y up, z toward the viewer) direction to world space.
     glm::dvec3 toWorld(const glm::dvec3& cameraDir) const { return cameraDir.x * mRight + cameraDir.y * mUp - cameraDir.z * mForward; }
-    glm::dvec3 forward() const { return mForward; }
 
 private:
     glm::dvec3 mEye, mForward, mRight, mUp;

@@ -34,7 +34,6 @@ namespace {
 Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
     : mStack(s), mTable(tf, step)
 {
-    Timer timer;
     const FloatGrid& d = *s.density;
     for (const auto& l : s.levels)
         if (!(l->transform() == d.transform()))
@@ -134,7 +133,6 @@ Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
             }
         });
     }
-    mBuildSeconds = timer.seconds();
 }
 
 namespace {

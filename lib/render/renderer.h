@@ -63,7 +63,6 @@ public:
     glm::dvec3 worldMax() const { return mWorldMax; }
     openvdb::BBoxd indexBox() const { return mIndexBox; }
     double stepWorld() const { return mStepWorld; }
-    double buildSeconds() const { return mBuildSeconds; }
 
 private:
     const stack::Stack& mStack;
@@ -72,7 +71,7 @@ private:
     NormalPack mPack;
     openvdb::BBoxd mIndexBox;
     glm::dvec3 mWorldMin, mWorldMax;
-    double mStepWorld, mBuildSeconds = 0;
+    double mStepWorld;
 };
 
 Image render(const Scene& scene, const Camera& camera, const RenderOptions& options, RenderStats* stats = nullptr);

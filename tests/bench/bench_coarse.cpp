@@ -19,12 +19,6 @@ namespace {
 
 
 
-int levelFactor(const GridBase& level)
-{
-    auto m = level.getMetadata<Int32Metadata>("exshade_level_factor");
-    return m ? m->value() : 1;
-}
-
 Vec3SGrid::Ptr coarsen(const Vec3SGrid& level, int f)
 {
     if (f < 1 || (f & (f - 1))) throw exshade::Error("coarsen: factor must be a power of two");

@@ -255,7 +255,7 @@ int main(int argc, char** argv)
                             look.x, look.y, look.z, up.x, up.y, up.z, cam.fov);
                 if (f == 0) {
                     std::printf("  load    %8.3f s\n", loadSeconds);
-                    std::printf("  build   %8.3f s  (skipping tree for this transfer function)\n", buildSeconds);
+                    std::printf("  build   %8.3f s  (skipping tree and normal pack for this transfer function)\n", buildSeconds);
                 }
                 std::printf("  render  %8.3f s  %.1f M samples (%.1f M shaded), %.1f M samples/s, %llu jumps\n",
                             rs.seconds, rs.samples / 1e6, rs.shaded / 1e6, rs.samples / 1e6 / std::max(rs.seconds, 1e-9),
