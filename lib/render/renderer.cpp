@@ -108,6 +108,7 @@ Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
         });
         tools::pruneInactive(ot);
     }
+    if (mOcc->tree().activeTileCount() != 0) throw Error("internal: the occupancy tree holds active tiles");
     // The normal pack: level 0's active voxels numbered in leaf order, records interleaved.
     {
         const auto& l0 = *s.levels[0];
@@ -214,6 +215,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                         t1 = std::min(t1, tb);
                     }
                     if (!(t1 >= t0)) continue;
+                    const Vec3d invDi(di[0] != 0 ? 1.0 / di[0] : 0.0, di[1] != 0 ? 1.0 / di[1] : 0.0, di[2] != 0 ? 1.0 / di[2] : 0.0);
                     const int64_t k0 = int64_t(std::ceil(t0 / dt)), k1 = int64_t(std::floor(t1 / dt));
                     float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
                     glm::vec3 sNormal(0.0f);
@@ -221,16 +223,16 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                         const double t = double(k) * dt;
                         const Vec3d p = oi + t * di;
                         if (o.skip) {
-                            const Coord ijk(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
+                            const Coord ijk(fastFloor(p[0]), fastFloor(p[1]), fastFloor(p[2]));
                             if (const auto* leaf = occ.probeConstLeaf(ijk)) {
                                 if (!leaf->isValueOn(ijk)) continue; // an empty cell: the next sample
-                            } else if (!occ.isValueOn(ijk)) {
+                            } else { // no leaf: an empty node (the tree holds no active tiles)
                                 const int D = depthDims[occ.getValueDepth(ijk) + 1];
                                 double te = INFINITY;
                                 for (int a = 0; a < 3; ++a) {
                                     const double c0 = double(ijk[a] & ~(D - 1));
-                                    if (di[a] > 0) te = std::min(te, (c0 + D - oi[a]) / di[a]);
-                                    else if (di[a] < 0) te = std::min(te, (c0 - oi[a]) / di[a]);
+                                    if (di[a] > 0) te = std::min(te, (c0 + D - oi[a]) * invDi[a]);
+                                    else if (di[a] < 0) te = std::min(te, (c0 - oi[a]) * invDi[a]);
                                 }
                                 // jump to the last lattice point safely inside the empty node
                                 const int64_t kk = int64_t(std::floor(te / dt - 0.01));

@@ -9,6 +9,18 @@
 
 namespace exshade::render {
 
+/// floor() to int without a libm call (valid for |x| < 2^31).
+inline int fastFloor(double x)
+{
+    const int i = int(x);
+    return i - (double(i) > x);
+}
+inline int fastFloor(float x)
+{
+    const int i = int(x);
+    return i - (float(i) > x);
+}
+
 template<typename GridT>
 class Trilinear {
 public:
@@ -20,9 +32,8 @@ public:
 
     ValueT operator()(float x, float y, float z)
     {
-        const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-        const openvdb::Coord ijk{int(fx), int(fy), int(fz)};
-        const float u = x - fx, v = y - fy, w = z - fz;
+        const openvdb::Coord ijk{fastFloor(x), fastFloor(y), fastFloor(z)};
+        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         ValueT c[8];
         const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
         const LeafT* leaf = (lx < 7 && ly < 7 && lz < 7) ? mAcc.probeConstLeaf(ijk) : nullptr;
@@ -69,9 +80,8 @@ public:
 
     void operator()(float x, float y, float z, openvdb::Vec3s* out)
     {
-        const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-        const openvdb::Coord ijk{int(fx), int(fy), int(fz)};
-        const float u = x - fx, v = y - fy, w = z - fz;
+        const openvdb::Coord ijk{fastFloor(x), fastFloor(y), fastFloor(z)};
+        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         int32_t idx[8];
         const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
         const auto* leaf = (lx < 7 && ly < 7 && lz < 7) ? mAcc.probeConstLeaf(ijk) : nullptr;
