@@ -23,19 +23,14 @@ stack::Stack prepStack(const io::Volume& v, int levels = 4, stack::Filter f = st
 
 render::ValueFrame frameOf(const stack::Stack& s)
 {
-    render::ValueFrame f;
-    f.lo = s.info.thresholdLo;
-    f.hi = s.info.p99;
-    f.min = s.info.valueMin;
-    f.max = s.info.valueMax;
-    return f;
+    return render::ValueFrame::of(s.info.thresholdLo, s.info.p99, s.info.valueMin, s.info.valueMax);
 }
 
 render::Image renderStack(const stack::Stack& s, render::RenderOptions ro, render::CameraOptions co,
                           const render::TransferFunction* tf = nullptr, render::RenderStats* stats = nullptr)
 {
     const auto t = tf ? *tf : render::TransferFunction::preset("auto", frameOf(s));
-    render::Scene scene(s, t, ro.step);
+    render::Scene scene(s, t, ro);
     const render::Camera cam(co, scene.worldMin(), scene.worldMax(), glm::dvec3(s.info.up[0], s.info.up[1], s.info.up[2]));
     return render::render(scene, cam, ro, stats);
 }

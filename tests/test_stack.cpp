@@ -225,3 +225,21 @@ TEST(Determinism, OneThreadAndAllThreadsMakeTheSameStack)
         EXPECT_EQ(n, all.stack.levels[i]->activeVoxelCount());
     }
 }
+
+TEST(Levels, JointBilateralReducesToThePlainOneForAWideDensitySigmaAndCutsAcrossAStepForANarrowOne)
+{
+    const auto vol = grids::sample(grids::step(0.05), {48, 48, 48});
+    stack::PrepOptions plain, wide, narrow;
+    wide.smooth.densitySigma = 1e6;
+    narrow.smooth.densitySigma = 0.02;
+    const auto a = stack::prepare(vol, plain).stack, b = stack::prepare(vol, wide).stack, c = stack::prepare(vol, narrow).stack;
+    auto bacc = b.levels[3]->getConstAccessor(), cacc = c.levels[3]->getConstAccessor();
+    double differs = 0;
+    size_t n = 0;
+    for (auto it = a.levels[3]->cbeginValueOn(); it; ++it, ++n) {
+        ASSERT_LT((Vec3d(*it) - Vec3d(bacc.getValue(it.getCoord()))).length(), 1e-5) << it.getCoord();
+        differs += (Vec3d(*it) - Vec3d(cacc.getValue(it.getCoord()))).length() > 1e-3;
+    }
+    expectUnitOrZero(*c.levels[3]);
+    EXPECT_GT(differs / n, 0.05) << "a narrow density sigma changes the smoothing";
+}

@@ -1,11 +1,11 @@
 #include "classify/classify.h"
 #include "common/error.h"
+#include <openvdb/tools/Count.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <cmath>
-#include <mutex>
 #include <sstream>
 #include <vector>
 
@@ -85,26 +85,13 @@ Result classify(const io::Volume& volume, const Options& options)
 {
     const FloatGrid& src = *volume.density;
     Result r;
-    // Value range over the data.
-    float vmin, vmax;
-    {
-        vmin = src.background();
-        vmax = src.background();
-        bool any = volume.dataBox.has_value();
-        for (auto it = src.tree().cbeginValueOn(); it; ++it) {
-            if (!it.isTileValue()) continue;
-            if (!any) { vmin = vmax = *it; any = true; }
-            vmin = std::min(vmin, *it); vmax = std::max(vmax, *it);
-        }
-        tree::LeafManager<const FloatTree> leaves(src.tree());
-        std::mutex m;
-        leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t) {
-            float lo = INFINITY, hi = -INFINITY;
-            for (auto it = leaf.cbeginValueOn(); it; ++it) { lo = std::min(lo, *it); hi = std::max(hi, *it); }
-            std::lock_guard<std::mutex> g(m);
-            if (!any) { vmin = lo; vmax = hi; any = true; }
-            vmin = std::min(vmin, lo); vmax = std::max(vmax, hi);
-        });
+    // Value range over the data: the active values, and for a dense box the background too
+    // (it stands for the inactive voxels of the box).
+    float vmin = src.background(), vmax = src.background();
+    if (src.activeVoxelCount() > 0) {
+        const auto mm = tools::minMax(src.tree());
+        vmin = volume.dataBox ? std::min(vmin, mm.min()) : mm.min();
+        vmax = volume.dataBox ? std::max(vmax, mm.max()) : mm.max();
     }
     r.stats.min = vmin;
     r.stats.max = vmax;

@@ -7,8 +7,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <atomic>
 #include <cmath>
+#include <optional>
 
 namespace exshade::render {
 
@@ -29,11 +29,19 @@ void RenderOptions::validate() const
 
 namespace {
 
+/// The number of normal levels a render with these options reads.
+int levelsUsed(const RenderOptions& o, const stack::Stack& s)
+{
+    return std::min<int>(o.shade.levels ? o.shade.levels : shading::kMaxLevels, int(s.levels.size()));
+}
+
 } // namespace
 
-Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
-    : mStack(s), mTable(tf, step)
+Scene::Scene(const stack::Stack& s, const TransferFunction& tf, const RenderOptions& options)
+    : mStack(s), mTable(tf, options.step), mStep(options.step)
 {
+    options.validate();
+    const double step = options.step;
     const FloatGrid& d = *s.density;
     for (const auto& l : s.levels)
         if (!(l->transform() == d.transform()))
@@ -109,10 +117,11 @@ Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
         tools::pruneInactive(ot);
     }
     if (mOcc->tree().activeTileCount() != 0) throw Error("internal: the occupancy tree holds active tiles");
-    // The normal pack: level 0's active voxels numbered in leaf order, records interleaved.
-    {
+    // The normal pack, for exaggerated shading only: level 0's active voxels numbered in leaf
+    // order, the records of the levels in use interleaved.
+    if (options.model == shading::Model::Exaggerated) {
         const auto& l0 = *s.levels[0];
-        mPack.levels = int(s.levels.size());
+        mPack.levels = levelsUsed(options, s);
         mPack.index = Int32Grid::create(-1);
         mPack.index->setTransform(l0.transform().copy());
         mPack.index->tree().topologyUnion(l0.tree());
@@ -123,7 +132,7 @@ Scene::Scene(const stack::Stack& s, const TransferFunction& tf, double step)
         mPack.records.resize(start.back() * mPack.levels);
         leaves.foreach([&](Int32Tree::LeafNodeType& leaf, size_t li) {
             std::vector<Vec3SGrid::ConstAccessor> accs;
-            for (const auto& g : s.levels) accs.push_back(g->getConstAccessor());
+            for (int l = 0; l < mPack.levels; ++l) accs.push_back(s.levels[l]->getConstAccessor());
             int32_t next = int32_t(start[li]);
             leaf.fill(-1);
             for (auto it = leaf.beginValueOn(); it; ++it) {
@@ -158,10 +167,13 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     Timer timer;
     const auto& st = scene.stack();
     const FloatGrid& density = *st.density;
-    const int nlev = std::min<int>(o.shade.levels ? o.shade.levels : shading::kMaxLevels, int(st.levels.size()));
+    const int nlev = levelsUsed(o, st);
     if (o.model == shading::Model::Exaggerated && o.shade.levels > int(st.levels.size()))
         throw UsageError("exaggerated shading asks for " + std::to_string(o.shade.levels) + " levels, the stack holds " +
                          std::to_string(st.levels.size()));
+    if (o.step != scene.step()) throw Error("render: the scene was built for step " + std::to_string(scene.step()));
+    if (o.model == shading::Model::Exaggerated && scene.normals().levels < nlev)
+        throw Error("render: the scene was not built for exaggerated shading with " + std::to_string(nlev) + " levels");
     shading::Params sp = o.shade;
     sp.levels = nlev;
     const glm::dvec3 lw = glm::normalize(camera.toWorld(glm::normalize(o.light)));
@@ -190,7 +202,8 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
         TileStats& ts = tstats.local();
         Trilinear<FloatGrid> dens(density);
         Trilinear<Vec3SGrid> lev0(*st.levels[0]);
-        PackedTrilinear packed(scene.normals());
+        std::optional<PackedTrilinear> packed;
+        if (o.model == shading::Model::Exaggerated) packed.emplace(scene.normals());
         Vec3s g[shading::kMaxLevels];
         auto occ = scene.occupancy().getConstAccessor();
         glm::vec3 n[shading::kMaxLevels];
@@ -250,7 +263,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                         float shade = 1.0f;
                         if (needNormals) {
                             if (o.model == shading::Model::Exaggerated) {
-                                packed(fx, fy, fz, g);
+                                (*packed)(fx, fy, fz, g);
                                 for (int i = 0; i < nlev; ++i) n[i] = shadingNormal(g[i]);
                             } else {
                                 n[0] = shadingNormal(lev0(fx, fy, fz));

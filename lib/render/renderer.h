@@ -48,12 +48,14 @@ struct RenderStats {
     double seconds = 0;
 };
 
-/// What the renderer reads: a stack, with the skipping tree built for one transfer function and
-/// the normal levels interleaved. Holds a reference: the stack must outlive the Scene. Read-only
-/// after construction (render() may run on several threads or frames).
+/// What the renderer reads: a stack, with what one set of options needs built once: the transfer
+/// table for the step, the skipping tree for the transfer function and, for exaggerated shading
+/// only, the levels in use interleaved per voxel. Holds a reference: the stack must outlive the
+/// Scene. Read-only after construction (render() may run on several threads or frames, with
+/// options that differ only in the camera-independent parts it checks).
 class Scene {
 public:
-    Scene(const stack::Stack& stack, const TransferFunction& tf, double step);
+    Scene(const stack::Stack& stack, const TransferFunction& tf, const RenderOptions& options);
     const stack::Stack& stack() const { return mStack; }
     const openvdb::MaskGrid& occupancy() const { return *mOcc; }
     const TransferTable& table() const { return mTable; }
@@ -63,6 +65,7 @@ public:
     glm::dvec3 worldMax() const { return mWorldMax; }
     openvdb::BBoxd indexBox() const { return mIndexBox; }
     double stepWorld() const { return mStepWorld; }
+    double step() const { return mStep; }
 
 private:
     const stack::Stack& mStack;
@@ -71,7 +74,7 @@ private:
     NormalPack mPack;
     openvdb::BBoxd mIndexBox;
     glm::dvec3 mWorldMin, mWorldMax;
-    double mStepWorld;
+    double mStep, mStepWorld;
 };
 
 Image render(const Scene& scene, const Camera& camera, const RenderOptions& options, RenderStats* stats = nullptr);

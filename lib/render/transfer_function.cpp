@@ -61,6 +61,23 @@ double TransferFunction::lastVisible() const
     return -INFINITY;
 }
 
+ValueFrame ValueFrame::of(double thresholdLo, double p99, double valueMin, double valueMax)
+{
+    ValueFrame f;
+    f.lo = thresholdLo;
+    f.hi = p99 > thresholdLo ? p99 : valueMax;
+    f.min = valueMin;
+    f.max = valueMax;
+    return f;
+}
+
+TransferFunction TransferFunction::fromArgument(const std::string& arg, const ValueFrame& frame)
+{
+    for (const auto& n : presetNames())
+        if (n == arg) return preset(arg, frame);
+    return fromFile(arg, frame);
+}
+
 std::vector<std::string> TransferFunction::presetNames() { return {"auto", "ct-bone", "ct-soft", "mri-brain", "fog"}; }
 
 TransferFunction TransferFunction::preset(const std::string& name, const ValueFrame& f)

@@ -24,6 +24,8 @@ struct ControlPoint {
 struct ValueFrame {
     double lo = 0.0, hi = 1.0;
     double min = 0.0, max = 1.0;
+    /// From a stack's metadata: lo the threshold, hi the visible p99 (the maximum if p99 <= lo).
+    static ValueFrame of(double thresholdLo, double p99, double valueMin, double valueMax);
 };
 
 class TransferFunction {
@@ -34,6 +36,8 @@ public:
     /// ct-bone, ct-soft, mri-brain, fog, or auto (CT presets when the data reach below -500).
     static TransferFunction preset(const std::string& name, const ValueFrame& frame);
     static TransferFunction fromFile(const std::string& path, const ValueFrame& frame);
+    /// A preset by name, or else a file: what --tf takes.
+    static TransferFunction fromArgument(const std::string& presetOrPath, const ValueFrame& frame);
     static std::vector<std::string> presetNames();
 
     const std::vector<ControlPoint>& points() const { return mPoints; }

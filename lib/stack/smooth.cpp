@@ -91,10 +91,8 @@ Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std
 /// stride >= 8, the five 8-voxel blocks origin + d s, d = -2..2 (they no longer overlap).
 struct Neighbourhood {
     int stride = 1, len = 0;
-    std::vector<Vec3s> n;
-    std::vector<float> nx, ny, nz; ///< the same normals, one array per component (zero where invalid)
-    std::vector<float> rho;
-    std::vector<uint8_t> valid;
+    std::vector<float> nx, ny, nz; ///< normal components; zero where inactive (no information)
+    std::vector<float> rho;        ///< density, for the joint bilateral
 
     int index(int x, int d) const { return stride < 8 ? x + (d + 2) * stride : (d + 2) * 8 + x; }
     int globalOffset(int idx) const { return stride < 8 ? idx - 2 * stride : (idx % 8) + (idx / 8 - 2) * stride; }
@@ -103,11 +101,9 @@ struct Neighbourhood {
     {
         len = stride < 8 ? 8 + 4 * stride : 40;
         const size_t total = size_t(len) * len * len;
-        n.resize(total);
         nx.resize(total);
         ny.resize(total);
         nz.resize(total);
-        valid.resize(total);
         if (dacc) rho.resize(total);
         size_t i = 0;
         for (int z = 0; z < len; ++z)
@@ -116,9 +112,7 @@ struct Neighbourhood {
                     const Coord p(origin[0] + globalOffset(x), origin[1] + globalOffset(y), origin[2] + globalOffset(z));
                     Vec3s m;
                     const bool on = acc.probeValue(p, m) && !(m == Vec3s(0.0f));
-                    valid[i] = on;
                     if (!on) m = Vec3s(0.0f);
-                    n[i] = m;
                     nx[i] = m[0];
                     ny[i] = m[1];
                     nz[i] = m[2];
@@ -134,11 +128,55 @@ struct Neighbourhood {
     }
 };
 
+constexpr int kLut = 1024; ///< entries of the range-weight table over c = n.n' in [0, 1]
+
+/// The 125 taps of one voxel over a gathered neighbourhood, branch-light: a tap with no normal
+/// (stored as zero) or one facing away (c <= 0) gets weight 0.
+struct Kernel {
+    const Neighbourhood& nb;
+    size_t ci;
+    Vec3s n;
+    const long* offset;
+    const float* spatial;
+    const float* lut;
+    float invTwoDs2;
+
+    template<bool HasN, bool Joint>
+    void accumulate(Vec3s& sum, float& wsum) const
+    {
+        const float *X = nb.nx.data() + ci, *Y = nb.ny.data() + ci, *Z = nb.nz.data() + ci;
+        const float rho0 = Joint ? nb.rho[ci] : 0.0f;
+        float sx = 0, sy = 0, sz = 0, ws = 0;
+        for (int t = 0; t < 125; ++t) {
+            const long o = offset[t];
+            const float mx = X[o], my = Y[o], mz = Z[o];
+            float w = spatial[t];
+            if (HasN) {
+                const float c = mx * n[0] + my * n[1] + mz * n[2];
+                const float f = std::clamp(c, 0.0f, 1.0f) * kLut;
+                const int i0 = int(f);
+                w = c > 0.0f ? w * (lut[i0] + (f - float(i0)) * (lut[i0 + 1] - lut[i0])) : 0.0f;
+            } else {
+                w = (mx != 0.0f || my != 0.0f || mz != 0.0f) ? w : 0.0f;
+            }
+            if (Joint) {
+                const float dr = nb.rho[ci + o] - rho0;
+                w *= std::exp(-dr * dr * invTwoDs2);
+            }
+            sx += w * mx;
+            sy += w * my;
+            sz += w * mz;
+            ws += w;
+        }
+        sum = Vec3s(sx, sy, sz);
+        wsum = ws;
+    }
+};
+
 Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, int stride)
 {
     const auto ws = spatialWeights(o.sigma);
     // Range weight on |n - n'|^2 = 2 (1 - n.n') for unit normals, tabulated over c = n.n' in [0, 1].
-    constexpr int kLut = 1024;
     std::array<float, kLut + 2> rangeLut;
     for (int i = 0; i <= kLut + 1; ++i) {
         const double c = std::min(1.0, double(i) / kLut);
@@ -166,61 +204,16 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const Coord l = it.getCoord() - leaf.origin();
             const size_t ci = nb.at(nb.index(l[0], 0), nb.index(l[1], 0), nb.index(l[2], 0));
-            const Vec3s n = acc.getValue(it.getCoord());
-            // a zero normal has no direction: it takes the spatial mean of its neighbours
+            const Vec3s n(nb.nx[ci], nb.ny[ci], nb.nz[ci]);
+            // a zero normal has no direction: it takes the spatial mean of its non-zero neighbours
             const bool hasN = !(n == Vec3s(0.0f));
-            const float rho = joint ? nb.rho[ci] : 0.0f;
-            Vec3s sum(0.0f);
-            float wsum = 0.0f;
-            if (hasN && !joint) {
-                // the common case, branch-free over the 125 taps: a tap with no normal (zero) or
-                // one facing away gets weight 0 through c <= 0
-                const float* X = nb.nx.data() + ci;
-                const float* Y = nb.ny.data() + ci;
-                const float* Z = nb.nz.data() + ci;
-                float sx = 0, sy = 0, sz = 0;
-                for (int t = 0; t < 125; ++t) {
-                    const long o = tapOffset[t];
-                    const float mx = X[o], my = Y[o], mz = Z[o];
-                    const float c = mx * n[0] + my * n[1] + mz * n[2];
-                    const float f = std::clamp(c, 0.0f, 1.0f) * kLut;
-                    const int i0 = int(f);
-                    const float r = rangeLut[i0] + (f - float(i0)) * (rangeLut[i0 + 1] - rangeLut[i0]);
-                    const float w = c > 0.0f ? tapWeight[t] * r : 0.0f;
-                    sx += w * mx;
-                    sy += w * my;
-                    sz += w * mz;
-                    wsum += w;
-                }
-                it.setValue(finish(Vec3s(sx, sy, sz), wsum, n));
-                continue;
-            }
-            for (int dz = -2; dz <= 2; ++dz) {
-                const int z = nb.index(l[2], dz);
-                for (int dy = -2; dy <= 2; ++dy) {
-                    const int y = nb.index(l[1], dy);
-                    const float wyz = ws[dz + 2] * ws[dy + 2];
-                    for (int dx = -2; dx <= 2; ++dx) {
-                        const size_t i = nb.at(nb.index(l[0], dx), y, z);
-                        if (!nb.valid[i]) continue;
-                        const Vec3s& m = nb.n[i];
-                        float wgt = wyz * ws[dx + 2];
-                        if (hasN) {
-                            const float cosang = m.dot(n);
-                            if (cosang <= 0.0f) continue;
-                            const float f = std::min(cosang, 1.0f) * kLut;
-                            const int i0 = int(f);
-                            wgt *= rangeLut[i0] + (f - float(i0)) * (rangeLut[i0 + 1] - rangeLut[i0]);
-                        }
-                        if (joint) {
-                            const float dr = nb.rho[i] - rho;
-                            wgt *= std::exp(-dr * dr * invTwoDs2);
-                        }
-                        sum += wgt * m;
-                        wsum += wgt;
-                    }
-                }
-            }
+            const Kernel k{nb, ci, n, tapOffset, tapWeight, rangeLut.data(), invTwoDs2};
+            Vec3s sum;
+            float wsum;
+            if (hasN && !joint) k.accumulate<true, false>(sum, wsum); // the common case
+            else if (hasN) k.accumulate<true, true>(sum, wsum);
+            else if (!joint) k.accumulate<false, false>(sum, wsum);
+            else k.accumulate<false, true>(sum, wsum);
             it.setValue(finish(sum, wsum, n));
         }
     });

@@ -77,15 +77,15 @@ render::Image renderIt(const stack::Stack& s, double step, int levels, double* s
 {
     // an isosurface-like ramp on the scene values, so images compare across resolutions
     const render::TransferFunction tf({{0.40, 0.9f, 0.85f, 0.8f, 0.0f}, {0.55, 0.9f, 0.85f, 0.8f, 0.9f}, {1.0, 0.9f, 0.85f, 0.8f, 1.0f}}, "iso");
-    render::Scene scene(s, tf, step);
+    render::RenderOptions ro;
+    ro.step = step;
+    ro.shade.levels = levels;
+    render::Scene scene(s, tf, ro);
     render::CameraOptions co;
     co.width = co.height = 256;
     co.eye = glm::dvec3(0.0, 1.0, 3.6); // fixed, so every size and estimator frames the same
     co.lookat = glm::dvec3(0.0);
     const render::Camera cam(co, scene.worldMin(), scene.worldMax(), glm::dvec3(0, 1, 0));
-    render::RenderOptions ro;
-    ro.step = step;
-    ro.shade.levels = levels;
     render::RenderStats st;
     auto img = render::render(scene, cam, ro, &st);
     if (seconds) *seconds = st.seconds;
@@ -228,14 +228,14 @@ int main(int argc, char** argv)
             };
             for (int cond = 0; cond < 3; ++cond) {
                 const char* what[] = {"default view", "light from the camera (n parallel to l)", "grazing (edge-on)"};
-                const auto tf = render::TransferFunction::preset("auto", {s.info.thresholdLo, s.info.p99, s.info.valueMin, s.info.valueMax});
-                render::Scene scene(s, tf, 0.5);
+                const auto tf = render::TransferFunction::preset("auto", render::ValueFrame::of(s.info.thresholdLo, s.info.p99, s.info.valueMin, s.info.valueMax));
+                render::RenderOptions ro;
+                if (cond == 1) ro.light = glm::dvec3(0, 0, 1);
+                render::Scene scene(s, tf, ro);
                 render::CameraOptions co;
                 co.width = co.height = 256;
                 if (cond == 2) { co.azimuth = 90.0; co.elevation = 0.0; } // the sheet z = 0 exactly edge-on
                 const render::Camera cam(co, scene.worldMin(), scene.worldMax(), glm::dvec3(0, 1, 0));
-                render::RenderOptions ro;
-                if (cond == 1) ro.light = glm::dvec3(0, 0, 1);
                 const auto img = render::render(scene, cam, ro);
                 uint64_t bad = 0;
                 double cover = 0;

@@ -95,10 +95,10 @@ int main(int argc, char** argv)
     openvdb::initialize();
     const auto s = stack::readStack(argv[1]);
     const int first = std::atoi(argv[2]);
-    const render::ValueFrame f{s.info.thresholdLo, s.info.p99, s.info.valueMin, s.info.valueMax};
+    const auto f = render::ValueFrame::of(s.info.thresholdLo, s.info.p99, s.info.valueMin, s.info.valueMax);
     const auto tf = render::TransferFunction::preset("auto", f);
     auto draw = [&](const stack::Stack& st) {
-        render::Scene sc(st, tf, 0.5);
+        render::Scene sc(st, tf, render::RenderOptions{});
         render::CameraOptions co;
         const render::Camera cam(co, sc.worldMin(), sc.worldMax(), glm::dvec3(s.info.up[0], s.info.up[1], s.info.up[2]));
         return render::render(sc, cam, render::RenderOptions{});

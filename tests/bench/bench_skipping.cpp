@@ -71,13 +71,13 @@ int main(int argc, char** argv)
     std::printf("|---|---|---|---|---|---|\n");
     for (int a = 1; a < argc; ++a) {
         const auto s = stack::readStack(argv[a]);
-        const render::ValueFrame f{s.info.thresholdLo, s.info.p99, s.info.valueMin, s.info.valueMax};
+        const auto f = render::ValueFrame::of(s.info.thresholdLo, s.info.p99, s.info.valueMin, s.info.valueMax);
         const auto tf = render::TransferFunction::preset("auto", f);
-        const render::Scene scene(s, tf, 0.5);
-        render::CameraOptions co;
-        const render::Camera cam(co, scene.worldMin(), scene.worldMax(), glm::dvec3(s.info.up[0], s.info.up[1], s.info.up[2]));
         render::RenderOptions ro;
         ro.model = shading::Model::None;
+        const render::Scene scene(s, tf, ro);
+        render::CameraOptions co;
+        const render::Camera cam(co, scene.worldMin(), scene.worldMax(), glm::dvec3(s.info.up[0], s.info.up[1], s.info.up[2]));
         std::vector<double> te, ti, tn;
         render::Image img;
         std::vector<float> ref;

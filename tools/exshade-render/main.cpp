@@ -205,20 +205,10 @@ int main(int argc, char** argv)
         cli.render.progress = !cli.quiet;
         cli.render.validate();
 
-        render::ValueFrame frame;
-        frame.lo = st.info.thresholdLo;
-        frame.hi = st.info.p99 > st.info.thresholdLo ? st.info.p99 : st.info.valueMax;
-        frame.min = st.info.valueMin;
-        frame.max = st.info.valueMax;
-        const bool isPreset = [&] {
-            for (const auto& n : render::TransferFunction::presetNames())
-                if (n == cli.tf) return true;
-            return false;
-        }();
-        const auto tf = isPreset ? render::TransferFunction::preset(cli.tf, frame)
-                                 : render::TransferFunction::fromFile(cli.tf, frame);
+        const auto tf = render::TransferFunction::fromArgument(
+            cli.tf, render::ValueFrame::of(st.info.thresholdLo, st.info.p99, st.info.valueMin, st.info.valueMax));
         t.reset();
-        render::Scene scene(st, tf, cli.render.step);
+        render::Scene scene(st, tf, cli.render);
         const double buildSeconds = t.seconds();
 
         const int frames = std::max(1, cli.turntable);
