@@ -2,7 +2,6 @@
 #include "common/error.h"
 #include "io/vdb_file.h"
 #include "stack/stack_file.h"
-#include <openvdb/io/File.h>
 #include <openvdb/tree/LeafManager.h>
 #include <algorithm>
 #include <cmath>
@@ -53,6 +52,21 @@ void countNodes(const GridT& g, GridFacts& f)
     f.tiles = g.tree().activeTileCount();
 }
 
+/// Node counts, dense size, NaN/Inf counts and the (value, voxel count) list of a scalar grid.
+template<typename GridT>
+void scalarFacts(const GridT& g, GridFacts& f, std::vector<std::pair<float, uint64_t>>& vals)
+{
+    f.isScalar = true;
+    countNodes(g, f);
+    f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(typename GridT::ValueType);
+    for (auto it = g.cbeginValueOn(); it; ++it) {
+        const auto v = *it;
+        if (std::isnan(v)) ++f.nanCount;
+        else if (std::isinf(v)) ++f.infCount;
+        vals.push_back({float(v), it.getVoxelCount()});
+    }
+}
+
 } // namespace
 
 FileFacts describeFile(const std::string& path)
@@ -72,6 +86,7 @@ FileFacts describeFile(const std::string& path)
         f.gridClass = GridBase::gridClassToString(g->getGridClass());
         f.vectorType = GridBase::vecTypeToString(g->getVectorType());
         f.voxelSize = g->voxelSize();
+        f.transform = g->constTransformPtr();
         f.indexBox = g->evalActiveVoxelBoundingBox();
         f.activeVoxels = g->activeVoxelCount();
         f.memory = g->memUsage();
@@ -83,25 +98,9 @@ FileFacts describeFile(const std::string& path)
         }
         std::vector<std::pair<float, uint64_t>> vals;
         if (auto fg = GridBase::grid<FloatGrid>(g)) {
-            f.isScalar = true;
-            countNodes(*fg, f);
-            f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(float);
-            for (auto it = fg->cbeginValueOn(); it; ++it) {
-                const float v = *it;
-                if (std::isnan(v)) ++f.nanCount;
-                else if (std::isinf(v)) ++f.infCount;
-                vals.push_back({v, it.getVoxelCount()});
-            }
+            scalarFacts(*fg, f, vals);
         } else if (auto dg = GridBase::grid<DoubleGrid>(g)) {
-            f.isScalar = true;
-            countNodes(*dg, f);
-            f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(double);
-            for (auto it = dg->cbeginValueOn(); it; ++it) {
-                const double v = *it;
-                if (std::isnan(v)) ++f.nanCount;
-                else if (std::isinf(v)) ++f.infCount;
-                vals.push_back({float(v), it.getVoxelCount()});
-            }
+            scalarFacts(*dg, f, vals);
         } else if (auto vg = GridBase::grid<Vec3SGrid>(g)) {
             f.isVector = true;
             countNodes(*vg, f);
@@ -147,7 +146,7 @@ FileFacts describeFile(const std::string& path)
     return facts;
 }
 
-std::vector<std::string> checkStack(const std::string& path, const FileFacts& facts, double tolerance)
+std::vector<std::string> checkStack(const FileFacts& facts, double tolerance)
 {
     std::vector<std::string> problems;
     if (!facts.isStack) {
@@ -176,23 +175,7 @@ std::vector<std::string> checkStack(const std::string& path, const FileFacts& fa
     if (levels < 1) problems.push_back("exshade_levels is missing or < 1");
     std::vector<std::string> vectorGrids{"gradient"};
     for (int i = 0; i < levels; ++i) vectorGrids.push_back("normal_level_" + std::to_string(i));
-    // transforms: read them again (facts hold only voxel sizes) and compare with the density's
-    GridPtrVecPtr grids;
-    try {
-        openvdb::io::File file(path);
-        file.open(false);
-        grids = file.readAllGridMetadata();
-        file.close();
-    } catch (const std::exception& e) {
-        problems.push_back(std::string("cannot reread transforms: ") + e.what());
-    }
-    auto transformOf = [&](const std::string& name) -> math::Transform::ConstPtr {
-        if (!grids) return nullptr;
-        for (const auto& g : *grids)
-            if (g->getName() == name) return g->constTransformPtr();
-        return nullptr;
-    };
-    const auto dxf = transformOf("density");
+    const auto dxf = density ? density->transform : nullptr;
     for (const auto& name : vectorGrids) {
         const GridFacts* g = find(name);
         if (!g) { problems.push_back("grid '" + name + "' is missing"); continue; }
@@ -200,8 +183,7 @@ std::vector<std::string> checkStack(const std::string& path, const FileFacts& fa
         if (g->nanCount || g->infCount)
             problems.push_back("grid '" + name + "' holds " + std::to_string(g->nanCount) + " NaN and " +
                                std::to_string(g->infCount) + " Inf vectors");
-        const auto xf = transformOf(name);
-        if (dxf && xf && !(*xf == *dxf)) problems.push_back("grid '" + name + "' has a transform other than the density's");
+        if (dxf && g->transform && !(*g->transform == *dxf)) problems.push_back("grid '" + name + "' has a transform other than the density's");
         if (name != "gradient" && g->activeVoxels > g->zeroVectors &&
             (g->minNonZeroLength < 1.0 - tolerance || g->values.max > 1.0 + tolerance)) {
             std::ostringstream os;

@@ -22,6 +22,7 @@ struct Stats {
 struct GridFacts {
     std::string name, valueType, gridClass, vectorType;
     openvdb::Vec3d voxelSize{1.0};
+    openvdb::math::Transform::ConstPtr transform;
     openvdb::CoordBBox indexBox;
     openvdb::Vec3d worldMin{0.0}, worldMax{0.0};
     uint64_t activeVoxels = 0, leaves = 0, tiles = 0;
@@ -46,6 +47,6 @@ FileFacts describeFile(const std::string& path);
 /// Problems of an exshade stack: missing levels, mismatched transforms, non-unit normals (beyond
 /// `tolerance`; zero vectors are the documented "no direction" fallback and allowed), NaN/Inf,
 /// a density that is not a fog volume, an unknown format version.
-std::vector<std::string> checkStack(const std::string& path, const FileFacts& facts, double tolerance = 1e-3);
+std::vector<std::string> checkStack(const FileFacts& facts, double tolerance = 1e-3);
 
 } // namespace exshade::stack

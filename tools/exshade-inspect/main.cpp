@@ -205,7 +205,7 @@ int inspectAll(const Cli& cli)
         try {
             const auto facts = stack::describeFile(path);
             std::vector<std::string> problems;
-            if (cli.check) problems = stack::checkStack(path, facts, cli.tolerance);
+            if (cli.check) problems = stack::checkStack(facts, cli.tolerance);
             if (cli.asJson) {
                 auto j = factsJson(facts);
                 j["ok"] = true;
