@@ -166,10 +166,10 @@ TEST(Raw, EveryTypeInBothByteOrders)
     for (bool big : {false, true}) {
         const std::string e = big ? "be" : "le";
         std::vector<uint16_t> u16; std::vector<int16_t> i16; std::vector<float> f32; std::vector<double> f64;
-        std::vector<uint8_t> u8; std::vector<int32_t> i32;
+        std::vector<uint8_t> u8; std::vector<int32_t> i32; std::vector<int64_t> i64;
         for (int i = 0; i < 60; ++i) {
             u16.push_back(uint16_t(1000 * i)); i16.push_back(int16_t(-300 * i)); f32.push_back(0.25f * i);
-            f64.push_back(-1.5 * i); u8.push_back(uint8_t(4 * i)); i32.push_back(-70000 * i);
+            f64.push_back(-1.5 * i); u8.push_back(uint8_t(4 * i)); i32.push_back(-70000 * i); i64.push_back(-5 * int64_t(i));
         }
         check(writeRaw(dir + "/u16" + e, u16, big, 7), io::RawType::U16, big, [&](int i) { return u16[i]; });
         check(writeRaw(dir + "/i16" + e, i16, big, 7), io::RawType::I16, big, [&](int i) { return i16[i]; });
@@ -177,6 +177,7 @@ TEST(Raw, EveryTypeInBothByteOrders)
         check(writeRaw(dir + "/f64" + e, f64, big, 7), io::RawType::F64, big, [&](int i) { return f64[i]; });
         check(writeRaw(dir + "/u8" + e, u8, big, 7), io::RawType::U8, big, [&](int i) { return u8[i]; });
         check(writeRaw(dir + "/i32" + e, i32, big, 7), io::RawType::I32, big, [&](int i) { return i32[i]; });
+        check(writeRaw(dir + "/i64" + e, i64, big, 7), io::RawType::I64, big, [&](int i) { return i64[i]; });
     }
 }
 

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <sys/stat.h>
 #include <vector>
@@ -26,6 +27,57 @@ void convert(const void* src, size_t n, float* dst, double slope, double inter)
         for (size_t i = 0; i < n; ++i) dst[i] = float(s[i]);
     else
         for (size_t i = 0; i < n; ++i) dst[i] = float(double(s[i]) * slope + inter);
+}
+
+/// Converts n voxels of type t (host byte order) to float, applying value = raw * slope + inter.
+void convertVoxels(RawType t, const void* src, size_t n, float* dst, double slope, double inter)
+{
+    switch (t) {
+    case RawType::U8: convert<uint8_t>(src, n, dst, slope, inter); break;
+    case RawType::I8: convert<int8_t>(src, n, dst, slope, inter); break;
+    case RawType::U16: convert<uint16_t>(src, n, dst, slope, inter); break;
+    case RawType::I16: convert<int16_t>(src, n, dst, slope, inter); break;
+    case RawType::U32: convert<uint32_t>(src, n, dst, slope, inter); break;
+    case RawType::I32: convert<int32_t>(src, n, dst, slope, inter); break;
+    case RawType::U64: convert<uint64_t>(src, n, dst, slope, inter); break;
+    case RawType::I64: convert<int64_t>(src, n, dst, slope, inter); break;
+    case RawType::F32: convert<float>(src, n, dst, slope, inter); break;
+    case RawType::F64: convert<double>(src, n, dst, slope, inter); break;
+    }
+}
+
+std::optional<RawType> niftiType(int dt)
+{
+    switch (dt) {
+    case DT_UINT8: return RawType::U8;
+    case DT_INT8: return RawType::I8;
+    case DT_UINT16: return RawType::U16;
+    case DT_INT16: return RawType::I16;
+    case DT_UINT32: return RawType::U32;
+    case DT_INT32: return RawType::I32;
+    case DT_UINT64: return RawType::U64;
+    case DT_INT64: return RawType::I64;
+    case DT_FLOAT32: return RawType::F32;
+    case DT_FLOAT64: return RawType::F64;
+    default: return std::nullopt;
+    }
+}
+
+std::optional<RawType> nrrdType(int t)
+{
+    switch (t) {
+    case nrrdTypeUChar: return RawType::U8;
+    case nrrdTypeChar: return RawType::I8;
+    case nrrdTypeUShort: return RawType::U16;
+    case nrrdTypeShort: return RawType::I16;
+    case nrrdTypeUInt: return RawType::U32;
+    case nrrdTypeInt: return RawType::I32;
+    case nrrdTypeULLong: return RawType::U64;
+    case nrrdTypeLLong: return RawType::I64;
+    case nrrdTypeFloat: return RawType::F32;
+    case nrrdTypeDouble: return RawType::F64;
+    default: return std::nullopt;
+    }
 }
 
 void checkDims(const std::string& path, const std::array<int, 3>& dims)
@@ -67,13 +119,9 @@ Volume readNifti(const std::string& path)
                                   std::to_string(nim->nz) + "x" + std::to_string(nim->nt) + ")");
     const std::array<int, 3> dims{int(nim->nx), int(nim->ny), int(nim->nz)};
     checkDims(path, dims);
-    switch (nim->datatype) {
-    case DT_UINT8: case DT_INT8: case DT_INT16: case DT_UINT16: case DT_INT32: case DT_UINT32:
-    case DT_FLOAT32: case DT_FLOAT64: case DT_INT64: case DT_UINT64: break;
-    default:
-        throw FileError(path, std::string("unsupported NIfTI voxel type ") +
-                                  nifti_datatype_string(nim->datatype));
-    }
+    const auto type = niftiType(nim->datatype);
+    if (!type)
+        throw FileError(path, std::string("unsupported NIfTI voxel type ") + nifti_datatype_string(nim->datatype));
     // An uncompressed file must hold all its voxels (niftiio reads short files without failing).
     const bool gz = path.size() > 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
     if (!gz && nim->nifti_type != NIFTI_FTYPE_ANALYZE && nim->nifti_type != NIFTI_FTYPE_NIFTI1_2) {
@@ -106,18 +154,7 @@ Volume readNifti(const std::string& path)
     if (!std::isfinite(inter)) inter = 0.0;
     const size_t n = size_t(dims[0]) * dims[1] * dims[2];
     std::vector<float> values(n);
-    switch (nim->datatype) {
-    case DT_UINT8: convert<uint8_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_INT8: convert<int8_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_INT16: convert<int16_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_UINT16: convert<uint16_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_INT32: convert<int32_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_UINT32: convert<uint32_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_INT64: convert<int64_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_UINT64: convert<uint64_t>(nim->data, n, values.data(), slope, inter); break;
-    case DT_FLOAT32: convert<float>(nim->data, n, values.data(), slope, inter); break;
-    case DT_FLOAT64: convert<double>(nim->data, n, values.data(), slope, inter); break;
-    }
+    convertVoxels(*type, nim->data, n, values.data(), slope, inter);
     std::array<double, 3> spacing{std::fabs(nim->dx), std::fabs(nim->dy), std::fabs(nim->dz)};
     for (double& s : spacing)
         if (!(std::isfinite(s) && s > 0.0)) s = 1.0;
@@ -168,19 +205,9 @@ Volume readNrrd(const std::string& path)
     checkDims(path, dims);
     const size_t n = size_t(dims[0]) * dims[1] * dims[2];
     std::vector<float> values(n);
-    switch (nrrd->type) {
-    case nrrdTypeChar: convert<int8_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeUChar: convert<uint8_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeShort: convert<int16_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeUShort: convert<uint16_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeInt: convert<int32_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeUInt: convert<uint32_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeLLong: convert<int64_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeULLong: convert<uint64_t>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeFloat: convert<float>(nrrd->data, n, values.data(), 1, 0); break;
-    case nrrdTypeDouble: convert<double>(nrrd->data, n, values.data(), 1, 0); break;
-    default: throw FileError(path, "unsupported NRRD type " + std::to_string(nrrd->type));
-    }
+    const auto type = nrrdType(nrrd->type);
+    if (!type) throw FileError(path, "unsupported NRRD type " + std::to_string(nrrd->type));
+    convertVoxels(*type, nrrd->data, n, values.data(), 1.0, 0.0);
     std::array<double, 3> spacing{1.0, 1.0, 1.0};
     for (unsigned a = 0; a < 3; ++a) {
         double s = AIR_NAN, dir[NRRD_SPACE_DIM_MAX];
@@ -222,16 +249,7 @@ Volume readRaw(const std::string& path, const ImportOptions& options)
     if (esize > 1 && options.bigEndian != hostBig)
         for (size_t i = 0; i < n; ++i) std::reverse(bytes.begin() + i * esize, bytes.begin() + (i + 1) * esize);
     std::vector<float> values(n);
-    switch (options.type) {
-    case RawType::U8: convert<uint8_t>(bytes.data(), n, values.data(), 1, 0); break;
-    case RawType::I8: convert<int8_t>(bytes.data(), n, values.data(), 1, 0); break;
-    case RawType::U16: convert<uint16_t>(bytes.data(), n, values.data(), 1, 0); break;
-    case RawType::I16: convert<int16_t>(bytes.data(), n, values.data(), 1, 0); break;
-    case RawType::U32: convert<uint32_t>(bytes.data(), n, values.data(), 1, 0); break;
-    case RawType::I32: convert<int32_t>(bytes.data(), n, values.data(), 1, 0); break;
-    case RawType::F32: convert<float>(bytes.data(), n, values.data(), 1, 0); break;
-    case RawType::F64: convert<double>(bytes.data(), n, values.data(), 1, 0); break;
-    }
+    convertVoxels(options.type, bytes.data(), n, values.data(), 1.0, 0.0);
     bytes.clear();
     bytes.shrink_to_fit();
     Volume v;

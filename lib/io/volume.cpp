@@ -36,9 +36,11 @@ RawType parseRawType(const std::string& name)
     if (name == "i16") return RawType::I16;
     if (name == "u32") return RawType::U32;
     if (name == "i32") return RawType::I32;
+    if (name == "u64") return RawType::U64;
+    if (name == "i64") return RawType::I64;
     if (name == "f32") return RawType::F32;
     if (name == "f64") return RawType::F64;
-    throw UsageError("--type: unknown voxel type '" + name + "' (u8|i8|u16|i16|u32|i32|f32|f64)");
+    throw UsageError("--type: unknown voxel type '" + name + "' (u8|i8|u16|i16|u32|i32|u64|i64|f32|f64)");
 }
 
 size_t rawTypeSize(RawType t)
@@ -47,7 +49,7 @@ size_t rawTypeSize(RawType t)
     case RawType::U8: case RawType::I8: return 1;
     case RawType::U16: case RawType::I16: return 2;
     case RawType::U32: case RawType::I32: case RawType::F32: return 4;
-    case RawType::F64: return 8;
+    case RawType::U64: case RawType::I64: case RawType::F64: return 8;
     }
     return 1;
 }
@@ -117,12 +119,8 @@ Volume readVdb(const std::string& path, const std::string& gridName)
     if (bad)
         throw FileError(path, "grid '" + grid->getName() + "': " + std::to_string(bad) +
                                   " active value(s) are NaN or Inf; exshade needs finite values");
-    if (grid->getGridClass() == openvdb::GRID_LEVEL_SET) {
-        grid = grid->deepCopy();
-        openvdb::tools::sdfToFogVolume(*grid);
-    } else {
-        grid = grid->deepCopy();
-    }
+    // the grid was read for us alone: convert and rename it in place, no copy
+    if (grid->getGridClass() == openvdb::GRID_LEVEL_SET) openvdb::tools::sdfToFogVolume(*grid);
     grid->setName("density");
     grid->setGridClass(openvdb::GRID_FOG_VOLUME);
     Volume v;

@@ -12,7 +12,7 @@
 
 namespace exshade::io {
 
-enum class RawType { U8, I8, U16, I16, U32, I32, F32, F64 };
+enum class RawType { U8, I8, U16, I16, U32, I32, U64, I64, F32, F64 };
 
 /// Parameters of a headerless ("raw") file, and the import options common to every format.
 struct ImportOptions {
@@ -52,7 +52,7 @@ Volume readNifti(const std::string& path);
 Volume readNrrd(const std::string& path);
 Volume readRaw(const std::string& path, const ImportOptions& options);
 
-RawType parseRawType(const std::string& name); ///< u8|i8|u16|i16|u32|i32|f32|f64; UsageError
+RawType parseRawType(const std::string& name); ///< u8|i8|u16|i16|u32|i32|u64|i64|f32|f64; UsageError
 size_t rawTypeSize(RawType t);
 
 /// Builds a fog-volume grid from a dense x-fastest float array of dims[0]*dims[1]*dims[2]

@@ -33,7 +33,7 @@ void printHelp()
         "input\n"
         "  --grid NAME            .vdb: the float grid to read (default: the first float grid)\n"
         "  --dims X,Y,Z           raw: voxel counts, x fastest (makes INPUT a raw file)\n"
-        "  --type T               raw: u8|i8|u16|i16|u32|i32|f32|f64 (default: u8)\n"
+        "  --type T               raw: u8|i8|u16|i16|u32|i32|u64|i64|f32|f64 (default: u8)\n"
         "  --offset BYTES         raw: header bytes to skip (default: 0)\n"
         "  --endian little|big    raw: byte order (default: little)\n"
         "  --spacing SX,SY,SZ     voxel spacing in world units (default: the file's, raw 1,1,1)\n"
