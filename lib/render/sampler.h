@@ -21,37 +21,37 @@ inline int fastFloor(float x)
     return i - (float(i) > x);
 }
 
+/// The 8 voxels of the cell at floor(x, y, z), c[(dx << 2) | (dy << 1) | dz], and the cell's
+/// fractional position (u, v, w). A cell inside one leaf reads the leaf's buffer directly.
+template<typename AccT, typename ValueT>
+inline openvdb::Vec3f fetchCell(AccT& acc, float x, float y, float z, ValueT c[8])
+{
+    const openvdb::Coord ijk{fastFloor(x), fastFloor(y), fastFloor(z)};
+    const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
+    const auto* leaf = (lx < 7 && ly < 7 && lz < 7) ? acc.probeConstLeaf(ijk) : nullptr;
+    if (leaf) {
+        const ValueT* d = leaf->buffer().data() + ((lx << 6) | (ly << 3) | lz);
+        c[0] = d[0]; c[1] = d[1]; c[2] = d[8]; c[3] = d[9];
+        c[4] = d[64]; c[5] = d[65]; c[6] = d[72]; c[7] = d[73];
+    } else {
+        for (int k = 0; k < 8; ++k) c[k] = acc.getValue(ijk.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
+    }
+    return {x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2])};
+}
+
 template<typename GridT>
 class Trilinear {
 public:
     using TreeT = typename GridT::TreeType;
     using ValueT = typename GridT::ValueType;
-    using LeafT = typename TreeT::LeafNodeType;
 
     explicit Trilinear(const GridT& grid) : mAcc(grid.tree()) {}
 
     ValueT operator()(float x, float y, float z)
     {
-        const openvdb::Coord ijk{fastFloor(x), fastFloor(y), fastFloor(z)};
-        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         ValueT c[8];
-        const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
-        const LeafT* leaf = (lx < 7 && ly < 7 && lz < 7) ? mAcc.probeConstLeaf(ijk) : nullptr;
-        if (leaf) {
-            const ValueT* d = leaf->buffer().data() + ((lx << 6) | (ly << 3) | lz);
-            c[0] = d[0]; c[1] = d[1]; c[2] = d[8]; c[3] = d[9];
-            c[4] = d[64]; c[5] = d[65]; c[6] = d[72]; c[7] = d[73];
-        } else {
-            c[0] = mAcc.getValue(ijk);
-            c[1] = mAcc.getValue(ijk.offsetBy(0, 0, 1));
-            c[2] = mAcc.getValue(ijk.offsetBy(0, 1, 0));
-            c[3] = mAcc.getValue(ijk.offsetBy(0, 1, 1));
-            c[4] = mAcc.getValue(ijk.offsetBy(1, 0, 0));
-            c[5] = mAcc.getValue(ijk.offsetBy(1, 0, 1));
-            c[6] = mAcc.getValue(ijk.offsetBy(1, 1, 0));
-            c[7] = mAcc.getValue(ijk.offsetBy(1, 1, 1));
-        }
-        // c index = (dx << 2) | (dy << 1) | dz
+        const openvdb::Vec3f f = fetchCell(mAcc, x, y, z, c);
+        const float u = f[0], v = f[1], w = f[2];
         const ValueT c00 = c[0] + (c[1] - c[0]) * w, c01 = c[2] + (c[3] - c[2]) * w;
         const ValueT c10 = c[4] + (c[5] - c[4]) * w, c11 = c[6] + (c[7] - c[6]) * w;
         const ValueT c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
@@ -80,18 +80,9 @@ public:
 
     void operator()(float x, float y, float z, openvdb::Vec3s* out)
     {
-        const openvdb::Coord ijk{fastFloor(x), fastFloor(y), fastFloor(z)};
-        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         int32_t idx[8];
-        const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
-        const auto* leaf = (lx < 7 && ly < 7 && lz < 7) ? mAcc.probeConstLeaf(ijk) : nullptr;
-        if (leaf) {
-            const int32_t* d = leaf->buffer().data() + ((lx << 6) | (ly << 3) | lz);
-            idx[0] = d[0]; idx[1] = d[1]; idx[2] = d[8]; idx[3] = d[9];
-            idx[4] = d[64]; idx[5] = d[65]; idx[6] = d[72]; idx[7] = d[73];
-        } else {
-            for (int k = 0; k < 8; ++k) idx[k] = mAcc.getValue(ijk.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
-        }
+        const openvdb::Vec3f f = fetchCell(mAcc, x, y, z, idx);
+        const float u = f[0], v = f[1], w = f[2];
         const float wx[2] = {1.0f - u, u}, wy[2] = {1.0f - v, v}, wz[2] = {1.0f - w, w};
         const int L = mPack.levels;
         for (int l = 0; l < L; ++l) out[l] = openvdb::Vec3s(0.0f);
