@@ -8,7 +8,7 @@ import os, re, shutil, sys
 sys.path.insert(0, os.path.dirname(__file__))
 from common import *
 
-REPEATS = int(os.environ.get("EXSHADE_BENCH_REPEATS", "5"))
+REPEATS = int(os.environ.get("EXSHADE_BENCH_REPEATS", "9"))
 RENDER = os.path.join(BIN, "exshade-render")
 PREP = os.path.join(BIN, "exshade-prep")
 CORES = os.cpu_count()
@@ -21,18 +21,36 @@ def stack(name, inp, extra):
     return out
 
 
-def frame(st, args):
-    runs = [run([RENDER, st, "-o", os.path.join(WORK, "bench.exr"), "--res", "512,512", "--step", "0.5", "--verbose"] + args)
-            for _ in range(REPEATS)]
+def parse(t):
     r = {
-        "render": median([number(r"render\s+([\d.]+) s", t) for t in runs]),
-        "load": median([number(r"load\s+([\d.]+) s", t) for t in runs]),
-        "build": median([number(r"build\s+([\d.]+) s", t) for t in runs]),
-        "samples": number(r"([\d.]+) M samples", runs[0]) * 1e6,
+        "render": number(r"render\s+([\d.]+) s", t),
+        "load": number(r"load\s+([\d.]+) s", t),
+        "build": number(r"build\s+([\d.]+) s", t),
+        "samples": number(r"([\d.]+) M samples", t) * 1e6,
     }
-    m = re.search(r"camera\s+eye (\S+) lookat (\S+) up (\S+) fov (\S+)", runs[0])
-    r["camera"] = m.groups()
+    r["camera"] = re.search(r"camera\s+eye (\S+) lookat (\S+) up (\S+) fov (\S+)", t).groups()
     return r
+
+
+def frames(st, argsets):
+    """Runs every argument set REPEATS times, interleaved (a, b, c, a, b, c, ...), so drift on a
+    shared machine hits all alike; returns the medians of each."""
+    runs = [[] for _ in argsets]
+    for _ in range(REPEATS):
+        for i, args in enumerate(argsets):
+            runs[i].append(parse(run([RENDER, st, "-o", os.path.join(WORK, "bench.exr"), "--res", "512,512",
+                                      "--step", "0.5", "--verbose"] + args)))
+    out = []
+    for rs in runs:
+        r = dict(rs[0])
+        for key in ("render", "load", "build"):
+            r[key] = median([x[key] for x in rs])
+        out.append(r)
+    return out
+
+
+def frame(st, args):
+    return frames(st, [args])[0]
 
 
 def main():
@@ -44,7 +62,8 @@ def main():
     ]
     print("# exshade-render benchmark\n")
     print("Command: `tests/bench/bench_render.py` (via `scripts/bench.sh`); 512x512, step 0.5 voxel, "
-          "4 normal levels (bilateral, bspline: the defaults), default camera and transfer function; %d runs per figure, medians." % REPEATS)
+          "4 normal levels (bilateral, bspline: the defaults), default camera and transfer function; %d runs per figure, "
+          "medians, the runs compared in one table interleaved." % REPEATS)
     print("Machine: %s.\n" % machine())
     print("## Frame time per shading model\n")
     print("| volume | load s | build s | none s | lit s | exaggerated s | exaggerated / lit | M samples/s per core (exaggerated) |")
@@ -52,7 +71,8 @@ def main():
     results = {}
     for name, inp, extra, _ in vols:
         st = stack(name.split()[0].lower(), inp, extra)
-        r = {m: frame(st, ["--shading", m]) for m in ("none", "lit", "exaggerated")}
+        models = ("none", "lit", "exaggerated")
+        r = dict(zip(models, frames(st, [["--shading", m] for m in models])))
         results[name] = (st, r)
         e = r["exaggerated"]
         print("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.2f | %.1f |" % (
@@ -65,14 +85,12 @@ def main():
     print("|---|---|---|---|---|---|")
     sparse = stack("sparse512", sparse_scene(), [])
     for name, st in (("sparse 512^3 (>99% empty)", sparse), ("Colin27 ch2bet", results[vols[2][0]][0])):
-        on = frame(st, [])
-        off = frame(st, ["--no-skip"])
+        on, off = frames(st, [[], ["--no-skip"]])
         print("| %s | %.4f | %.4f | %.1fx | %.2f M | %.2f M |" % (name, on["render"], off["render"], off["render"] / on["render"],
                                                                on["samples"] / 1e6, off["samples"] / 1e6))
     print("\n## Threads (Colin27, exaggerated)\n")
     st = results[vols[2][0]][0]
-    one = frame(st, ["--threads", "1"])
-    two = frame(st, ["--threads", "2"])
+    one, two = frames(st, [["--threads", "1"], ["--threads", "2"]])
     print("| 1 thread s | 2 threads s | speed-up |\n|---|---|---|\n| %.4f | %.4f | %.2fx |" % (one["render"], two["render"], one["render"] / two["render"]))
 
     print("\n## Peers: the same volume, resolution, camera and sample distance\n")
