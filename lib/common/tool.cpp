@@ -1,7 +1,12 @@
 #include "common/tool.h"
 #include "common/error.h"
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
 #include <sys/stat.h>
+#include <unistd.h>
 
 namespace exshade {
 
@@ -16,6 +21,24 @@ int runTool(const char* name, const std::function<int()>& body)
         std::fprintf(stderr, "%s: error: %s\n", name, e.what());
         return 1;
     }
+}
+
+void preferHugePages(char** argv)
+{
+    const char* off = std::getenv("EXSHADE_HUGE_PAGES");
+    if (off && std::strcmp(off, "0") == 0) return;
+    const char* tunables = std::getenv("GLIBC_TUNABLES");
+    const std::string current = tunables ? tunables : "";
+    if (current.find("glibc.malloc.hugetlb") != std::string::npos) return; // set: by us or the user
+    std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
+    std::string line;
+    if (!std::getline(mode, line) || line.find("[madvise]") == std::string::npos) return;
+    const std::string value = current.empty() ? "glibc.malloc.hugetlb=1" : current + ":glibc.malloc.hugetlb=1";
+    if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+    ::execv("/proc/self/exe", argv);
+    // the exec failed (no /proc, say): run on as we are, with the variable as it was
+    if (tunables) ::setenv("GLIBC_TUNABLES", tunables, 1);
+    else ::unsetenv("GLIBC_TUNABLES");
 }
 
 void requireDirectoryFor(const std::string& path)

@@ -9,14 +9,17 @@
 #include <openvdb/io/File.h>
 #include <tbb/parallel_for.h>
 #include <openvdb/math/Maps.h>
+#include <algorithm>
 #include <array>
+#include <exception>
 #include <bitset>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <map>
 #include <set>
 #include <sstream>
@@ -41,30 +44,32 @@ std::string mib(uint64_t bytes)
 }
 
 /// Sequential reads with every length checked against the end of the file, or of the current
-/// grid (setEnd), whichever is nearer.
+/// grid (setEnd), whichever is nearer. Reads go through one window of the file (pread), so a skip
+/// over a leaf's values costs nothing and the walk makes one system call per window, not one per
+/// field (std::ifstream's seekg drops its buffer at every skip).
 class Reader {
 public:
-    explicit Reader(const std::string& path) : mPath(path), mIn(path, std::ios::binary)
+    explicit Reader(const std::string& path) : mPath(path)
     {
-        if (!mIn) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
-        mIn.seekg(0, std::ios::end);
-        const auto end = mIn.tellg();
-        if (end < 0) throw FileError(path, "cannot open: not a regular, seekable file");
-        mSize = uint64_t(end);
+        mFd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+        if (mFd < 0) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
+        struct stat st;
+        if (::fstat(mFd, &st) != 0 || !S_ISREG(st.st_mode)) {
+            ::close(mFd);
+            throw FileError(path, "cannot open: not a regular, seekable file");
+        }
+        mSize = uint64_t(st.st_size);
         mEnd = mSize;
-        mIn.seekg(0);
     }
+    ~Reader() { ::close(mFd); }
+    Reader(const Reader&) = delete;
+    Reader& operator=(const Reader&) = delete;
     const std::string& path() const { return mPath; }
     uint64_t size() const { return mSize; }
     uint64_t pos() const { return mPos; }
     uint64_t remaining() const { return mEnd - mPos; }
     void setEnd(uint64_t end) { mEnd = std::min(end, mSize); }
-    void seek(uint64_t p)
-    {
-        mPos = p;
-        mIn.clear();
-        mIn.seekg(std::streamoff(p));
-    }
+    void seek(uint64_t p) { mPos = p; }
     template<typename T>
     T read(const char* what)
     {
@@ -75,15 +80,19 @@ public:
     void bytes(char* dst, uint64_t n, const char* what)
     {
         need(n, what);
-        mIn.read(dst, std::streamsize(n));
-        if (!mIn) fail(std::string("cannot read ") + what);
-        mPos += n;
+        while (n > 0) {
+            if (mPos < mWinPos || mPos >= mWinPos + mWinLen) fill(what);
+            const uint64_t k = std::min<uint64_t>(n, mWinPos + mWinLen - mPos);
+            std::memcpy(dst, mWindow.data() + (mPos - mWinPos), k);
+            dst += k;
+            n -= k;
+            mPos += k;
+        }
     }
     void skip(uint64_t n, const char* what)
     {
         need(n, what);
         mPos += n;
-        mIn.seekg(std::streamoff(mPos));
     }
     std::string string(const char* what)
     {
@@ -100,6 +109,7 @@ public:
     void context(const std::string& c) { mContext = c; }
 
 private:
+    static constexpr uint64_t kWindow = 1 << 20;
     void need(uint64_t n, const char* what)
     {
         if (n > mEnd - mPos) {
@@ -110,8 +120,25 @@ private:
             throw FileError(mPath, os.str());
         }
     }
+    /// The window from mPos on; a file that shrank since it was opened reads short: an error.
+    void fill(const char* what)
+    {
+        mWindow.resize(kWindow);
+        const uint64_t want = std::min<uint64_t>(kWindow, mSize - mPos);
+        uint64_t got = 0;
+        while (got < want) {
+            const ssize_t k = ::pread(mFd, mWindow.data() + got, size_t(want - got), off_t(mPos + got));
+            if (k < 0 && errno == EINTR) continue;
+            if (k <= 0) fail(std::string("cannot read ") + what);
+            got += uint64_t(k);
+        }
+        mWinPos = mPos;
+        mWinLen = got;
+    }
     std::string mPath;
-    std::ifstream mIn;
+    int mFd = -1;
+    std::vector<char> mWindow;
+    uint64_t mWinPos = 0, mWinLen = 0;
     uint64_t mSize = 0, mEnd = 0, mPos = 0;
     std::string mContext;
 };
@@ -426,26 +453,12 @@ struct Descriptor {
     int64_t gridPos = 0, blockPos = 0, endPos = 0;
 };
 
-} // namespace
-
-uint64_t memoryLimitBytes()
+/// The file header, the file's metadata and every grid descriptor: what io::File::open reads.
+std::vector<Descriptor> checkHeader(Reader& r, VdbSummary& summary)
 {
-    if (const char* env = std::getenv("EXSHADE_MEMORY_LIMIT_MB")) {
-        char* end = nullptr;
-        const unsigned long long mb = std::strtoull(env, &end, 10);
-        if (end != env && *end == '\0' && mb > 0 && mb < (1ull << 40)) return mb << 20;
-    }
-    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-    if (pages > 0 && page > 0) return uint64_t(pages) * uint64_t(page);
-    return uint64_t(1) << 34;
-}
-
-VdbSummary checkVdbFile(const std::string& path)
-{
-    Reader r(path);
+    const std::string& path = r.path();
     if (r.size() < 8 || r.read<int64_t>("the magic number") != kMagic)
         throw FileError(path, "not an OpenVDB file (no VDB magic number)");
-    VdbSummary summary;
     const uint32_t version = r.read<uint32_t>("the file version");
     if (version < kMinVersion || version > openvdb::OPENVDB_FILE_VERSION)
         r.fail("unsupported file version " + std::to_string(version) + " (exshade reads " +
@@ -493,68 +506,156 @@ VdbSummary checkVdbFile(const std::string& path)
             r.fail(grid + " is of type '" + d.type.substr(0, 64) + "', which exshade does not read "
                    "(float, double, int32, int64, vec3i, vec3s and vec3d trees only)");
         if (!unique.insert(d.uniqueName).second) r.fail(grid + " repeats another grid's name");
+        if (!d.parent.empty()) {
+            const auto parent = std::find_if(descs.begin(), descs.end(), [&](const Descriptor& e) { return e.uniqueName == d.parent; });
+            if (parent == descs.end() || parent->type != d.type || parent->half != d.half)
+                r.fail(grid + " is an instance of '" + d.parent.substr(0, 64) + "', which is not an earlier grid of the same type");
+        }
         r.seek(uint64_t(d.endPos));
         descs.push_back(d);
-    }
-
-    std::map<std::string, VdbGridSummary> trees; // by unique name, for instances
-    for (const Descriptor& d : descs) {
-        const TreeKind& k = *treeKind(d.type);
-        r.context("grid '" + d.name.substr(0, 64) + "': ");
-        r.seek(uint64_t(d.gridPos));
-        r.setEnd(uint64_t(d.endPos));
-        const uint32_t compression = r.read<uint32_t>("the grid's compression flags");
-        int64_t delayed = -1;
-        bool metaHalf = false;
-        checkMetadata(r, "the grid", &delayed, &metaHalf);
-        // OpenVDB reads values by the grid metadata's flag, the descriptor names the type by its
-        // own: a file whose two disagree (never one OpenVDB writes) would be read as neither
-        if (k.real && metaHalf != d.half)
-            r.fail(std::string("the grid's is_saved_as_half_float metadata (") + (metaHalf ? "true" : "false or absent") +
-                   ") disagrees with its type name (" + (d.half ? "" : "no ") + "_HalfFloat suffix)");
-        checkTransform(r);
         VdbGridSummary g;
         g.name = d.name;
         g.type = d.type;
         g.half = d.half;
-        if (d.parent.empty()) {
-            TreeWalk w;
-            checkTree(r, compression, k, d.half, w);
-            if (r.pos() != uint64_t(d.blockPos)) r.fail("the topology does not end at the grid's data offset");
-            checkBuffers(r, compression, k, d.half, w);
-            if (delayed >= 0 && uint64_t(delayed) != w.leaves)
-                r.fail("delayed-load metadata describes " + std::to_string(delayed) + " leaves, the tree has " + std::to_string(w.leaves));
-            const uint64_t slot = std::max<uint64_t>(8, (k.valueSize + 7) / 8 * 8);
-            g.leafCount = w.leaves;
-            g.activeVoxels = w.activeVoxels;
-            g.memoryBytes = w.leaves * (512 * uint64_t(k.valueSize) + 192) +
-                            w.internal4 * (4096 * slot + 1100) + w.internal5 * (32768 * slot + 8300) +
-                            32768 * uint64_t(k.valueSize) * 2; // read scratch for one upper node
-            trees[d.uniqueName] = g;
-        } else {
-            const auto it = trees.find(d.parent);
-            if (it == trees.end() || it->second.type != d.type || it->second.half != d.half)
-                r.fail("is an instance of '" + d.parent.substr(0, 64) + "', which is not an earlier grid of the same type");
-            g.leafCount = it->second.leafCount;
-            g.activeVoxels = it->second.activeVoxels;
-        }
-        if (r.pos() != uint64_t(d.endPos)) r.fail("the grid's data does not end at its end offset");
-        summary.memoryBytes += g.memoryBytes;
         summary.grids.push_back(g);
     }
+    return descs;
+}
+
+/// One grid: its metadata, transform and, unless it is an instance, its tree. Fills g's tree
+/// figures (an instance's are its parent's, filled by the caller).
+void checkGrid(Reader& r, const Descriptor& d, VdbGridSummary& g)
+{
+    const TreeKind& k = *treeKind(d.type);
+    r.context("grid '" + d.name.substr(0, 64) + "': ");
+    r.seek(uint64_t(d.gridPos));
+    r.setEnd(uint64_t(d.endPos));
+    const uint32_t compression = r.read<uint32_t>("the grid's compression flags");
+    int64_t delayed = -1;
+    bool metaHalf = false;
+    checkMetadata(r, "the grid", &delayed, &metaHalf);
+    // OpenVDB reads values by the grid metadata's flag, the descriptor names the type by its
+    // own: a file whose two disagree (never one OpenVDB writes) would be read as neither
+    if (k.real && metaHalf != d.half)
+        r.fail(std::string("the grid's is_saved_as_half_float metadata (") + (metaHalf ? "true" : "false or absent") +
+               ") disagrees with its type name (" + (d.half ? "" : "no ") + "_HalfFloat suffix)");
+    checkTransform(r);
+    if (d.parent.empty()) {
+        TreeWalk w;
+        checkTree(r, compression, k, d.half, w);
+        if (r.pos() != uint64_t(d.blockPos)) r.fail("the topology does not end at the grid's data offset");
+        checkBuffers(r, compression, k, d.half, w);
+        if (delayed >= 0 && uint64_t(delayed) != w.leaves)
+            r.fail("delayed-load metadata describes " + std::to_string(delayed) + " leaves, the tree has " + std::to_string(w.leaves));
+        const uint64_t slot = std::max<uint64_t>(8, (k.valueSize + 7) / 8 * 8);
+        g.leafCount = w.leaves;
+        g.activeVoxels = w.activeVoxels;
+        g.memoryBytes = w.leaves * (512 * uint64_t(k.valueSize) + 192) +
+                        w.internal4 * (4096 * slot + 1100) + w.internal5 * (32768 * slot + 8300) +
+                        32768 * uint64_t(k.valueSize) * 2; // read scratch for one upper node
+    }
+    if (r.pos() != uint64_t(d.endPos)) r.fail("the grid's data does not end at its end offset");
+}
+
+/// Checks the grids `which` (indices into descs, with the parents of instances among them), in
+/// parallel, one Reader each; throws the error of the first failing grid in file order, so the
+/// message does not depend on the thread count. Instances take their parent's tree figures.
+void checkGrids(const std::string& path, const std::vector<Descriptor>& descs, const std::vector<size_t>& which,
+                VdbSummary& summary)
+{
+    std::vector<std::exception_ptr> errors(which.size());
+    tbb::parallel_for(size_t(0), which.size(), [&](size_t i) {
+        try {
+            Reader r(path);
+            checkGrid(r, descs[which[i]], summary.grids[which[i]]);
+        } catch (...) {
+            errors[i] = std::current_exception();
+        }
+    }, tbb::simple_partitioner());
+    for (const auto& e : errors)
+        if (e) std::rethrow_exception(e);
+    for (size_t i : which) {
+        const Descriptor& d = descs[i];
+        if (d.parent.empty()) continue;
+        for (size_t j = 0; j < descs.size(); ++j)
+            if (descs[j].uniqueName == d.parent) {
+                summary.grids[i].leafCount = summary.grids[j].leafCount;
+                summary.grids[i].activeVoxels = summary.grids[j].activeVoxels;
+            }
+    }
+}
+
+/// The checked grids' memory estimate against the limit.
+void checkMemory(const std::string& path, VdbSummary& summary)
+{
+    summary.memoryBytes = 0;
+    for (const auto& g : summary.grids) summary.memoryBytes += g.memoryBytes;
     const uint64_t limit = memoryLimitBytes();
     if (summary.memoryBytes > limit)
         throw FileError(path, "loading its grids needs about " + mib(summary.memoryBytes) + " of memory, more than the " +
                                   mib(limit) + " limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB)");
+}
+
+/// The indices of `names` among the descriptors, with the parents of instances added.
+std::vector<size_t> gridIndices(const std::string& path, const std::vector<Descriptor>& descs, const std::vector<std::string>& names,
+                                std::vector<size_t>& byName)
+{
+    std::set<size_t> set;
+    byName.clear();
+    for (const auto& n : names) {
+        size_t i = 0;
+        while (i < descs.size() && descs[i].name != n && descs[i].uniqueName != n) ++i;
+        if (i == descs.size()) throw FileError(path, "grid '" + n + "' is missing");
+        byName.push_back(i);
+        set.insert(i);
+        if (!descs[i].parent.empty())
+            for (size_t j = 0; j < descs.size(); ++j)
+                if (descs[j].uniqueName == descs[i].parent) set.insert(j);
+    }
+    return {set.begin(), set.end()};
+}
+
+} // namespace
+
+uint64_t memoryLimitBytes()
+{
+    if (const char* env = std::getenv("EXSHADE_MEMORY_LIMIT_MB")) {
+        char* end = nullptr;
+        const unsigned long long mb = std::strtoull(env, &end, 10);
+        if (end != env && *end == '\0' && mb > 0 && mb < (1ull << 40)) return mb << 20;
+    }
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+    if (pages > 0 && page > 0) return uint64_t(pages) * uint64_t(page);
+    return uint64_t(1) << 34;
+}
+
+VdbSummary checkVdbFile(const std::string& path)
+{
+    VdbSummary summary;
+    std::vector<Descriptor> descs;
+    {
+        Reader r(path);
+        descs = checkHeader(r, summary);
+    }
+    std::vector<size_t> all(descs.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    checkGrids(path, descs, all, summary);
+    checkMemory(path, summary);
     return summary;
 }
 
 namespace {
-/// checkVdbFile, then the file metadata and, with `grids`, every grid, in one open.
+/// The checked header (and, with `grids`, every grid), then OpenVDB's reading of the file
+/// metadata and, with `grids`, of every grid, in one open.
 VdbContents readChecked(const std::string& path, bool grids)
 {
     VdbContents c;
-    c.summary = checkVdbFile(path);
+    if (grids) {
+        c.summary = checkVdbFile(path);
+    } else {
+        Reader r(path);
+        checkHeader(r, c.summary); // io::File::open reads no further
+    }
     try {
         openvdb::io::File file(path);
         file.open(/*delayLoad=*/false);
@@ -572,14 +673,23 @@ VdbContents readVdbMetadata(const std::string& path) { return readChecked(path, 
 
 openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::vector<std::string>& names)
 {
+    VdbSummary summary;
+    std::vector<Descriptor> descs;
+    {
+        Reader r(path);
+        descs = checkHeader(r, summary);
+    }
+    std::vector<size_t> byName;
+    const std::vector<size_t> which = gridIndices(path, descs, names, byName);
+    checkGrids(path, descs, which, summary); // only the grids read, and their parents
+    checkMemory(path, summary);
     openvdb::GridPtrVec grids(names.size());
     std::vector<std::string> errors(names.size());
     tbb::parallel_for(size_t(0), names.size(), [&](size_t i) {
         try {
             openvdb::io::File file(path);
             file.open(/*delayLoad=*/false);
-            if (!file.hasGrid(names[i])) errors[i] = "grid '" + names[i] + "' is missing";
-            else grids[i] = file.readGrid(names[i]);
+            grids[i] = file.readGrid(descs[byName[i]].uniqueName);
             file.close();
         } catch (const std::exception& e) {
             errors[i] = std::string("cannot read grid '") + names[i] + "' as OpenVDB: " + e.what();

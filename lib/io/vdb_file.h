@@ -9,8 +9,10 @@
 // throws FileError naming the file and what is wrong. What OpenVDB would read but exshade cannot
 // validate (grid types other than the scalar/vector trees listed in docs/STACK_FORMAT.md,
 // frustum transforms, files without grid offsets, pre-2.0 file versions) is refused the same way.
-// Resource bound: the estimated in-memory size of all the file's trees must fit the memory limit
-// (physical memory, or EXSHADE_MEMORY_LIMIT_MB when set), else FileError with the estimate.
+// Resource bound: the estimated in-memory size of all the file's trees (of the grids read, for
+// readVdbGrids) must fit the memory limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB when set),
+// else FileError with the estimate. Grids are checked in parallel, one reader each; the error
+// reported is the first failing grid's in file order, whatever the thread count.
 // Reads only; thread-safe.
 #pragma once
 #include <openvdb/openvdb.h>
@@ -49,10 +51,13 @@ struct VdbContents {
     VdbSummary summary;
 };
 VdbContents readVdbFile(const std::string& path);
-/// The file metadata of a .vdb (and checkVdbFile's summary), without its grids.
+/// The file metadata of a .vdb, without its grids: checks what io::File::open reads (the header,
+/// the file metadata, the grid descriptors); the summary lists the grids' names and types only.
 VdbContents readVdbMetadata(const std::string& path);
-/// The grids named `names` of a .vdb that checkVdbFile has passed, read in parallel, one
-/// io::File each (in `names` order). A name the file lacks throws FileError naming it.
+/// The grids named `names` of a .vdb (in `names` order): the header, then only these grids (and
+/// the parents of instances among them) are checked as checkVdbFile checks them, in parallel,
+/// their memory estimate against the limit, then they are read in parallel, one io::File each.
+/// A name the file lacks throws FileError naming it. A grid not named is neither checked nor read.
 openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::vector<std::string>& names);
 
 } // namespace exshade::io

@@ -14,6 +14,7 @@
 #pragma once
 #include "image/image.h"
 #include "render/camera.h"
+#include "render/normal_pack.h"
 #include "render/sampler.h"
 #include "render/transfer_function.h"
 #include "shading/shading.h"

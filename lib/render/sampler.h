@@ -62,41 +62,4 @@ private:
     openvdb::tree::ValueAccessor<const TreeT> mAcc;
 };
 
-/// All normal levels of a stack interleaved per voxel, for the exaggerated shader: one index tree
-/// (the level-0 topology; -1 where there is no normal) and one record of `levels` Vec3s per
-/// active voxel, so a sample reads 8 indices and 8 contiguous records instead of 8 voxels from
-/// each level's tree. Built once per Scene; read-only afterwards (thread-safe).
-struct NormalPack {
-    openvdb::Int32Grid::Ptr index;
-    std::vector<openvdb::Vec3s> records; ///< levels records per voxel
-    int levels = 0;
-};
-
-/// Trilinear reconstruction of every level of a NormalPack at index-space p. out[i] receives
-/// level i (not normalized); corners without a record contribute zero.
-class PackedTrilinear {
-public:
-    explicit PackedTrilinear(const NormalPack& pack) : mPack(pack), mAcc(pack.index->tree()) {}
-
-    void operator()(float x, float y, float z, openvdb::Vec3s* out)
-    {
-        int32_t idx[8];
-        const openvdb::Vec3f f = fetchCell(mAcc, x, y, z, idx);
-        const float u = f[0], v = f[1], w = f[2];
-        const float wx[2] = {1.0f - u, u}, wy[2] = {1.0f - v, v}, wz[2] = {1.0f - w, w};
-        const int L = mPack.levels;
-        for (int l = 0; l < L; ++l) out[l] = openvdb::Vec3s(0.0f);
-        for (int k = 0; k < 8; ++k) {
-            if (idx[k] < 0) continue;
-            const float wt = wx[(k >> 2) & 1] * wy[(k >> 1) & 1] * wz[k & 1];
-            const openvdb::Vec3s* r = mPack.records.data() + size_t(idx[k]) * L;
-            for (int l = 0; l < L; ++l) out[l] += wt * r[l];
-        }
-    }
-
-private:
-    const NormalPack& mPack;
-    openvdb::tree::ValueAccessor<const openvdb::Int32Tree> mAcc;
-};
-
 } // namespace exshade::render

@@ -1,0 +1,126 @@
+// exshade/render/integrator.h — front-to-back compositing along each pixel's ray.
+// Contract: a pixel's ray is clipped to the density's active index box (slabs), then sampled on
+// its lattice t_k = k dt from the eye; with Skip, the lattice points are those LatticeWalk
+// returns (render/traversal.h: exactly the ones in active occupancy cells), without, every one:
+// the occupancy is built so that the points skipped have zero opacity, so the image is the same.
+// Opacity comes from the step-corrected table, colour times the shader's shade; compositing is
+// front to back with early termination at `termination`. The loop is templated on the shader,
+// on skipping and on term layers, so it carries no invariant branch. Tiles are independent:
+// the image does not depend on which thread marches which tile.
+#pragma once
+#include "common/progress.h"
+#include "render/shaders.h"
+#include "render/traversal.h"
+#include <tbb/blocked_range.h>
+#include <cmath>
+
+namespace exshade::render::detail {
+
+struct TileStats {
+    uint64_t samples = 0, shaded = 0, jumps = 0;
+};
+
+/// Marches every pixel of the tiles in [r.begin(), r.end()) with shader S.
+template<class S, bool Skip, bool Layers>
+void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_range<int>& r, int tilesX, int tile,
+                Image& img, TileStats& ts, Progress& bar)
+{
+    const auto& scene = f.scene;
+    const FloatGrid& density = *scene.stack().density;
+    const auto& table = scene.table();
+    const double dt = scene.stepWorld();
+    const BBoxd box = scene.indexBox();
+    const math::Transform& xf = density.transform();
+    const double termination = f.options.termination;
+    const int W = camera.width(), H = camera.height();
+    const size_t plane = size_t(W) * H * 3;
+
+    Trilinear<FloatGrid> dens(density);
+    S shade(f);
+    const int nterms = Layers ? shade.termCount() : 0;
+    LatticeWalk walk(scene.occupancy().tree());
+    float terms[shading::kMaxLevels];
+    for (int ti = r.begin(); ti != r.end(); ++ti) {
+        const int x0 = (ti % tilesX) * tile, y0 = (ti / tilesX) * tile;
+        for (int py = y0; py < std::min(H, y0 + tile); ++py)
+            for (int px = x0; px < std::min(W, x0 + tile); ++px) {
+                const Ray ray = camera.ray(px + 0.5, py + 0.5);
+                const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
+                const Vec3d oi = xf.worldToIndex(ow);
+                const Vec3d di = xf.worldToIndex(ow + dw) - oi;
+                // clip to the index box (slabs)
+                double t0 = 0.0, t1 = INFINITY;
+                for (int a = 0; a < 3; ++a) {
+                    if (std::fabs(di[a]) < 1e-300) {
+                        if (oi[a] < box.min()[a] || oi[a] > box.max()[a]) { t0 = 1; t1 = 0; }
+                        continue;
+                    }
+                    double ta = (box.min()[a] - oi[a]) / di[a], tb = (box.max()[a] - oi[a]) / di[a];
+                    if (ta > tb) std::swap(ta, tb);
+                    t0 = std::max(t0, ta);
+                    t1 = std::min(t1, tb);
+                }
+                if (!(t1 >= t0)) continue;
+                shade.beginRay(ow, dw);
+                const int64_t k0 = int64_t(std::ceil(t0 / dt)), k1 = int64_t(std::floor(t1 / dt));
+                float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
+                float alb[3] = {0, 0, 0}, lay[shading::kMaxLevels][3] = {};
+                glm::vec3 sNormal(0.0f), n0;
+                if (Skip) walk.begin(oi, di, dt, k0, k1);
+                int64_t k = k0 - 1;
+                Vec3d p;
+                for (;;) {
+                    if (Skip) {
+                        if (!walk.next(k, p)) break;
+                    } else {
+                        if (++k > k1) break;
+                        p = oi + (double(k) * dt) * di;
+                    }
+                    const double t = double(k) * dt;
+                    const float fx = float(p[0]), fy = float(p[1]), fz = float(p[2]);
+                    const float v = dens(fx, fy, fz);
+                    ++ts.samples;
+                    const auto c = table(v);
+                    if (c[3] <= 0.0f) continue;
+                    ++ts.shaded;
+                    const float s = shade(fx, fy, fz, t, n0, terms);
+                    const float w = (1.0f - A) * c[3];
+                    C[0] += w * c[0] * s;
+                    C[1] += w * c[1] * s;
+                    C[2] += w * c[2] * s;
+                    if (Layers) {
+                        const float wc[3] = {w * c[0], w * c[1], w * c[2]};
+                        for (int ch = 0; ch < 3; ++ch) alb[ch] += wc[ch];
+                        for (int j = 0; j < nterms; ++j)
+                            for (int ch = 0; ch < 3; ++ch) lay[j][ch] += wc[ch] * terms[j];
+                    }
+                    A += w;
+                    sDepth += w * float(t);
+                    wDepth += w;
+                    if (S::kNormals) sNormal += w * n0;
+                    if (A >= termination) break;
+                }
+                const size_t pi = size_t(py) * W + px;
+                img.rgba[pi * 4 + 0] = C[0];
+                img.rgba[pi * 4 + 1] = C[1];
+                img.rgba[pi * 4 + 2] = C[2];
+                img.rgba[pi * 4 + 3] = A;
+                img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
+                const float nl = glm::length(sNormal);
+                if (nl > 1e-6f) {
+                    img.normal[pi * 3 + 0] = sNormal.x / nl;
+                    img.normal[pi * 3 + 1] = sNormal.y / nl;
+                    img.normal[pi * 3 + 2] = sNormal.z / nl;
+                }
+                if (Layers) {
+                    for (int ch = 0; ch < 3; ++ch) img.albedo[pi * 3 + ch] = alb[ch];
+                    for (int j = 0; j < nterms; ++j)
+                        for (int ch = 0; ch < 3; ++ch) img.terms[j * plane + pi * 3 + ch] = lay[j][ch];
+                }
+            }
+        bar.add(1);
+    }
+    if (Skip) ts.jumps += walk.jumps();
+}
+
+} // namespace exshade::render::detail

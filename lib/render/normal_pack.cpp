@@ -1,0 +1,43 @@
+#include "render/normal_pack.h"
+#include "common/error.h"
+#include <openvdb/tree/LeafManager.h>
+
+namespace exshade::render {
+
+using namespace openvdb;
+
+NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count)
+{
+    if (count < 1 || count > 8 || size_t(count) > levels.size()) throw Error("internal: buildNormalPack: bad level count");
+    const auto& l0 = *levels[0];
+    NormalPack pack;
+    pack.levels = count;
+    pack.index = Int32Grid::create(-1);
+    pack.index->setTransform(l0.transform().copy());
+    pack.index->tree().topologyUnion(l0.tree());
+    pack.index->tree().voxelizeActiveTiles();
+    tree::LeafManager<Int32Tree> leaves(pack.index->tree());
+    std::vector<size_t> start(leaves.leafCount() + 1, 0);
+    for (size_t i = 0; i < leaves.leafCount(); ++i) start[i + 1] = start[i] + leaves.leaf(i).onVoxelCount();
+    pack.voxels = start.back();
+    pack.records.reset(new Vec3s[pack.voxels * size_t(count)]); // every record is written below
+    leaves.foreach([&](Int32Tree::LeafNodeType& leaf, size_t li) {
+        const Vec3s* src[8] = {};
+        std::vector<Vec3SGrid::ConstAccessor> accs;
+        for (int l = 0; l < count; ++l) {
+            accs.push_back(levels[size_t(l)]->getConstAccessor());
+            if (const auto* s = accs.back().probeConstLeaf(leaf.origin())) src[l] = s->buffer().data();
+        }
+        int32_t next = int32_t(start[li]);
+        leaf.fill(-1);
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Index i = it.pos();
+            Vec3s* r = pack.records.get() + size_t(next) * size_t(count);
+            for (int l = 0; l < count; ++l) r[l] = src[l] ? src[l][i] : accs[size_t(l)].getValue(it.getCoord());
+            it.setValue(next++);
+        }
+    });
+    return pack;
+}
+
+} // namespace exshade::render

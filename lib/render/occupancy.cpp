@@ -1,0 +1,94 @@
+#include "render/occupancy.h"
+#include "common/error.h"
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tree/LeafManager.h>
+#include <algorithm>
+#include <cmath>
+
+namespace exshade::render {
+
+using namespace openvdb;
+
+namespace {
+
+/// The 9^3 voxels the 8^3 cells of the leaf at `origin` blend: the density's leaf there and its
+/// seven positive neighbours, read from their buffers; where a neighbour has no leaf, its whole
+/// 8^3 block holds one value (a tile's or the background), read once.
+void gatherBlock(const FloatGrid::ConstAccessor& acc, const Coord& origin, float (&v)[9][9][9])
+{
+    for (int n = 0; n < 8; ++n) {
+        const int dx = (n >> 2) & 1, dy = (n >> 1) & 1, dz = n & 1;
+        const Coord o = origin.offsetBy(8 * dx, 8 * dy, 8 * dz);
+        const int x0 = dx ? 8 : 0, x1 = dx ? 9 : 8, y0 = dy ? 8 : 0, y1 = dy ? 9 : 8, z0 = dz ? 8 : 0, z1 = dz ? 9 : 8;
+        if (const auto* leaf = acc.probeConstLeaf(o)) {
+            const float* d = leaf->buffer().data();
+            for (int x = x0; x < x1; ++x)
+                for (int y = y0; y < y1; ++y)
+                    for (int z = z0; z < z1; ++z) v[x][y][z] = d[((x - x0) << 6) | ((y - y0) << 3) | (z - z0)];
+        } else {
+            const float c = acc.getValue(o);
+            for (int x = x0; x < x1; ++x)
+                for (int y = y0; y < y1; ++y)
+                    for (int z = z0; z < z1; ++z) v[x][y][z] = c;
+        }
+    }
+}
+
+} // namespace
+
+MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table)
+{
+    auto occ = MaskGrid::create(false);
+    occ->setTransform(d.transform().copy());
+    const CoordBBox cb = d.evalActiveVoxelBoundingBox();
+    if (cb.empty()) return occ;
+    auto& ot = occ->tree();
+    const float bg = d.background();
+    if (table.anyVisible(bg, bg)) {
+        ot.sparseFill(cb.expandBy(1), true, true); // the background itself shows: no skipping
+        ot.voxelizeActiveTiles();
+        return occ;
+    }
+    // Leaves: the density's leaves and their negative neighbours (whose last cells reach into them).
+    for (auto it = d.tree().cbeginLeaf(); it; ++it)
+        for (int c = 0; c < 8; ++c)
+            ot.touchLeaf(it->origin().offsetBy((c & 1) ? -8 : 0, (c & 2) ? -8 : 0, (c & 4) ? -8 : 0));
+    for (auto it = d.tree().cbeginValueOn(); it; ++it) // active tiles (rare after prep)
+        if (it.isTileValue() && table.anyVisible(*it, *it)) {
+            CoordBBox b;
+            it.getBoundingBox(b);
+            ot.sparseFill(b.expandBy(1), true, true);
+        }
+    ot.voxelizeActiveTiles();
+    tree::LeafManager<MaskTree> leaves(ot);
+    leaves.foreach([&](MaskTree::LeafNodeType& leaf, size_t) {
+        const auto acc = d.getConstAccessor();
+        float v[9][9][9];
+        gatherBlock(acc, leaf.origin(), v);
+        // the min and max of each 2x2x2 cell, separably: along z, then y, then x
+        float lz[9][9][8], hz[9][9][8], ly[9][8][8], hy[9][8][8];
+        for (int x = 0; x < 9; ++x)
+            for (int y = 0; y < 9; ++y)
+                for (int z = 0; z < 8; ++z) {
+                    lz[x][y][z] = std::min(v[x][y][z], v[x][y][z + 1]);
+                    hz[x][y][z] = std::max(v[x][y][z], v[x][y][z + 1]);
+                }
+        for (int x = 0; x < 9; ++x)
+            for (int y = 0; y < 8; ++y)
+                for (int z = 0; z < 8; ++z) {
+                    ly[x][y][z] = std::min(lz[x][y][z], lz[x][y + 1][z]);
+                    hy[x][y][z] = std::max(hz[x][y][z], hz[x][y + 1][z]);
+                }
+        for (Index i = 0; i < MaskTree::LeafNodeType::SIZE; ++i) {
+            if (leaf.isValueOn(i)) continue; // from an active tile
+            const int x = int(i >> 6), y = int((i >> 3) & 7), z = int(i & 7);
+            const float lo = std::min(ly[x][y][z], ly[x + 1][y][z]), hi = std::max(hy[x][y][z], hy[x + 1][y][z]);
+            if (table.anyVisible(lo, hi)) leaf.setValueOn(i);
+        }
+    });
+    tools::pruneInactive(ot);
+    if (ot.activeTileCount() != 0) throw Error("internal: the occupancy tree holds active tiles");
+    return occ;
+}
+
+} // namespace exshade::render

@@ -1,0 +1,19 @@
+// exshade/render/occupancy.h — where a transfer function can make a density visible, per cell.
+// Contract: the occupancy of a density grid for a transfer table is an OpenVDB mask grid, in the
+// density's transform, whose active voxels are the cells that can be visible: the cell at voxel
+// c holds the 8 voxels c + {0,1}^3 that a trilinear sample with floor(p) = c blends, and it is
+// active when the table can be visible anywhere in the range of those 8 values
+// (TransferTable::anyVisible, so a skipped span and a marched one shade identically). An 8^3
+// block with no active cell has no leaf, and the tree holds no active tiles: its missing nodes of
+// every level (8^3, 128^3, 4096^3) are the empty space a ray crosses in one jump. When the
+// background itself can be visible, every cell of the density's active box (grown by one) is
+// active. Built in parallel over leaves; the result does not depend on the thread count.
+#pragma once
+#include "render/transfer_function.h"
+#include <openvdb/openvdb.h>
+
+namespace exshade::render {
+
+openvdb::MaskGrid::Ptr buildOccupancy(const openvdb::FloatGrid& density, const TransferTable& table);
+
+} // namespace exshade::render

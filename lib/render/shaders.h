@@ -1,0 +1,106 @@
+// exshade/render/shaders.h — the per-sample shaders, one type per shading model.
+// Contract: a shader has one instance per thread (it owns its accessors) and is fixed for the
+// frame (FrameContext); beginRay() is called per pixel, and operator() returns the shade of a
+// sample at index-space (x, y, z), at distance t along the ray, with the normal for the N layer
+// in n0 and, for term layers, the exaggerated terms in `terms`. Being types, not a switch, they
+// let the integrator (render/integrator.h) carry no branch on the model in its loop. Shading
+// normals are the negated normalized gradients (density grows inward), in world space.
+#pragma once
+#include "render/normal_pack.h"
+#include "render/renderer.h"
+#include "render/sampler.h"
+#include "shading/shading.h"
+#include <openvdb/openvdb.h>
+#include <algorithm>
+#include <cmath>
+
+namespace exshade::render::detail {
+
+using namespace openvdb;
+
+inline glm::vec3 shadingNormal(const Vec3s& g)
+{
+    const float len2 = g.lengthSqr();
+    if (!(len2 > 1e-12f)) return glm::vec3(0.0f);
+    const float inv = -1.0f / std::sqrt(len2);
+    return glm::vec3(g[0] * inv, g[1] * inv, g[2] * inv);
+}
+
+/// What every shader of one frame reads: fixed for the frame.
+struct FrameContext {
+    const Scene& scene;
+    const RenderOptions& options;
+    shading::Params params; ///< with the level count resolved
+    glm::vec3 light;        ///< world space, unit
+};
+
+/// The shaders, one type per model, so the marcher's inner loop has no branch on the model.
+/// Each has one instance per thread (it owns accessors); beginRay() is called per pixel, and
+/// operator() returns the shade of a sample at index-space (x, y, z), at distance t along the
+/// ray, with the normal for the N layer in n0 and, for layers, the terms in `terms`.
+struct ShadeNone {
+    static constexpr bool kNormals = false;
+    explicit ShadeNone(const FrameContext&) {}
+    int termCount() const { return 0; }
+    void beginRay(const Vec3d&, const Vec3d&) {}
+    float operator()(float, float, float, double, glm::vec3& n0, float*) { n0 = glm::vec3(0.0f); return 1.0f; }
+};
+
+template<bool Toon>
+struct ShadeOneLevel {
+    static constexpr bool kNormals = true;
+    Trilinear<Vec3SGrid> level;
+    shading::Params params;
+    glm::vec3 light;
+    explicit ShadeOneLevel(const FrameContext& f)
+        : level(*f.scene.stack().levels[size_t(f.options.level)]), params(f.params), light(f.light) {}
+    int termCount() const { return 0; }
+    void beginRay(const Vec3d&, const Vec3d&) {}
+    float operator()(float x, float y, float z, double, glm::vec3& n0, float*)
+    {
+        n0 = shadingNormal(level(x, y, z));
+        return Toon ? shading::toon(n0, light, params) : shading::lit(n0, light, params);
+    }
+};
+
+struct ShadeExaggerated {
+    static constexpr bool kNormals = true;
+    PackedTrilinear packed;
+    shading::Params params;
+    glm::vec3 light;
+    float offset, coef[shading::kMaxLevels];
+    bool focus;
+    Vec3d focusPoint, origin, dir;
+    double invTwoR2 = 0.0;
+    explicit ShadeExaggerated(const FrameContext& f)
+        : packed(f.scene.normals()), params(f.params), light(f.light), focus(bool(f.options.focus))
+    {
+        offset = shading::exaggeratedCoefficients(params, 1.0f, coef);
+        if (focus) {
+            focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
+            invTwoR2 = 1.0 / (2.0 * f.options.focusRadius * f.options.focusRadius);
+        }
+    }
+    int termCount() const { return params.levels; }
+    void beginRay(const Vec3d& o, const Vec3d& d) { origin = o; dir = d; }
+    float operator()(float x, float y, float z, double t, glm::vec3& n0, float* terms)
+    {
+        Vec3s g[shading::kMaxLevels];
+        glm::vec3 n[shading::kMaxLevels];
+        n[0] = glm::vec3(0.0f);
+        packed(x, y, z, g);
+        const int L = params.levels;
+        for (int i = 0; i < L; ++i) n[i] = shadingNormal(g[i]);
+        n0 = n[0];
+        shading::exaggeratedTerms(n, light, params, terms);
+        if (focus) { // the point of interest's falloff, folded into the scale terms (so layers hold it)
+            const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
+            for (int i = 0; i + 1 < L; ++i) terms[i] *= f;
+        }
+        float detail = 0.0f;
+        for (int i = 0; i + 1 < L; ++i) detail += coef[i] * terms[i];
+        return std::clamp(offset + detail + coef[L - 1] * terms[L - 1], params.ambient, 1.0f);
+    }
+};
+
+} // namespace exshade::render::detail

@@ -1,0 +1,84 @@
+// exshade/render/traversal.h — one ray's walk over its sample lattice through the occupancy tree.
+// Contract: a ray in index space, p(t) = o + t d, samples at t_k = k dt for k in [k0, k1] (one
+// lattice per ray, fixed by the eye, so skipping changes the work and never the image). next()
+// returns, in increasing order, exactly the k whose cell floor(p(t_k)) is active in the
+// occupancy tree (render/occupancy.h): every non-empty cell the ray samples is visited, no empty
+// one is. In the style of NanoVDB's HDDA it walks the tree incrementally: inside the current
+// leaf a sample costs one bit test (the leaf is kept, not looked up again); a sample that leaves
+// it probes the tree once, and when it lands in a missing node of any level (8^3, 128^3,
+// 4096^3) the walk jumps to the last lattice point safely inside that node in one step. The tree
+// must hold no active tiles (buildOccupancy guarantees it). One walker per thread (it owns an
+// accessor); begin() starts a ray.
+#pragma once
+#include "render/sampler.h"
+#include <openvdb/openvdb.h>
+#include <cmath>
+#include <cstdint>
+
+namespace exshade::render {
+
+class LatticeWalk {
+public:
+    explicit LatticeWalk(const openvdb::MaskTree& occupancy) : mAcc(occupancy) {}
+
+    void begin(const openvdb::Vec3d& origin, const openvdb::Vec3d& dir, double dt, int64_t k0, int64_t k1)
+    {
+        mO = origin;
+        mD = dir;
+        for (int a = 0; a < 3; ++a) mInv[a] = dir[a] != 0.0 ? 1.0 / dir[a] : 0.0;
+        mDt = dt;
+        mK = k0;
+        mK1 = k1;
+    }
+
+    /// The next lattice index whose cell is active, and its index-space point; false past k1.
+    bool next(int64_t& k, openvdb::Vec3d& p)
+    {
+        for (; mK <= mK1; ++mK) {
+            const openvdb::Vec3d q = mO + (double(mK) * mDt) * mD;
+            const openvdb::Coord ijk(fastFloor(q[0]), fastFloor(q[1]), fastFloor(q[2]));
+            if (!mLeaf || (ijk & ~7) != mLeafOrigin) {
+                mLeaf = mAcc.probeConstLeaf(ijk);
+                if (!mLeaf) { // a missing node (the tree holds no active tiles): jump across it
+                    jumpAcross(ijk);
+                    continue;
+                }
+                mLeafOrigin = mLeaf->origin();
+            }
+            if (!mLeaf->isValueOn(ijk)) continue; // an empty cell: the next sample
+            k = mK++;
+            p = q;
+            return true;
+        }
+        return false;
+    }
+
+    uint64_t jumps() const { return mJumps; }
+
+private:
+    void jumpAcross(const openvdb::Coord& ijk)
+    {
+        static constexpr int kDims[5] = {4096, 4096, 128, 8, 1}; // by getValueDepth + 1
+        const int D = kDims[mAcc.getValueDepth(ijk) + 1];
+        double te = INFINITY; // where the ray leaves the empty node
+        for (int a = 0; a < 3; ++a) {
+            const double c0 = double(ijk[a] & ~(D - 1));
+            if (mD[a] > 0) te = std::min(te, (c0 + D - mO[a]) * mInv[a]);
+            else if (mD[a] < 0) te = std::min(te, (c0 - mO[a]) * mInv[a]);
+        }
+        // the last lattice point safely inside the node; the loop's ++ steps past it
+        const int64_t kk = int64_t(std::floor(te / mDt - 0.01));
+        if (kk > mK) mK = kk;
+        ++mJumps;
+    }
+
+    openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
+    const openvdb::MaskTree::LeafNodeType* mLeaf = nullptr;
+    openvdb::Coord mLeafOrigin;
+    openvdb::Vec3d mO, mD, mInv;
+    double mDt = 1.0;
+    int64_t mK = 0, mK1 = -1;
+    uint64_t mJumps = 0;
+};
+
+} // namespace exshade::render
