@@ -1,0 +1,215 @@
+// The marcher's concepts, each against a brute-force reference on synthetic data:
+// the occupancy tree (render/occupancy.h), the lattice walk over it (render/traversal.h) and the
+// normal pack (render/normal_pack.h).
+#include "render/normal_pack.h"
+#include "render/occupancy.h"
+#include "render/transfer_function.h"
+#include "render/traversal.h"
+#include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
+#include <cmath>
+#include <random>
+#include <set>
+#include <vector>
+
+using namespace exshade;
+using namespace openvdb;
+
+namespace {
+
+struct Init {
+    Init() { openvdb::initialize(); }
+} init;
+
+/// A mask of scattered clusters (some leaves dense, some nodes empty at every level) in a
+/// 300^3 region around the origin, with one cluster far out to force a 4096^3 jump.
+MaskTree::Ptr clusteredMask(uint32_t seed)
+{
+    auto t = std::make_shared<MaskTree>(false);
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> centre(-150, 150), offset(-6, 6), coin(0, 3);
+    for (int c = 0; c < 25; ++c) {
+        const Coord o(centre(rng), centre(rng), centre(rng));
+        for (int n = 0; n < 400; ++n) t->setValueOn(o.offsetBy(offset(rng), offset(rng), offset(rng)));
+    }
+    for (int n = 0; n < 200; ++n) t->setValueOn(Coord(5000 + offset(rng), offset(rng), offset(rng)));
+    return t;
+}
+
+/// Every k in [k0, k1] whose cell floor(o + k dt d) is active: what the walk must return.
+std::vector<int64_t> bruteForce(const MaskTree& t, const Vec3d& o, const Vec3d& d, double dt, int64_t k0, int64_t k1)
+{
+    std::vector<int64_t> ks;
+    for (int64_t k = k0; k <= k1; ++k) {
+        const Vec3d q = o + (double(k) * dt) * d;
+        if (t.isValueOn(Coord(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2]))))) ks.push_back(k);
+    }
+    return ks;
+}
+
+} // namespace
+
+TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
+{
+    for (uint32_t seed : {1u, 2u, 3u}) {
+        const auto mask = clusteredMask(seed);
+        render::LatticeWalk walk(*mask);
+        std::mt19937 rng(seed * 77);
+        std::uniform_real_distribution<double> u(-1.0, 1.0), pos(-200.0, 200.0), step(0.05, 2.0);
+        uint64_t samples = 0, visited = 0, probes = 0;
+        for (int r = 0; r < 400; ++r) {
+            Vec3d o(pos(rng), pos(rng), pos(rng)), d(u(rng), u(rng), u(rng));
+            if (r % 7 == 0) d = Vec3d(1.0, 0.0, 0.0); // axis-aligned rays: zero components
+            if (r % 11 == 0) { o = Vec3d(-100.0, pos(rng), pos(rng)); d = Vec3d(1.0, 0.0, 0.0); } // through the far cluster's row
+            if (d.length() < 1e-3) continue;
+            d.normalize();
+            const double dt = step(rng);
+            const int64_t k0 = 0, k1 = int64_t(6000.0 / dt);
+            const auto want = bruteForce(*mask, o, d, dt, k0, k1);
+            std::vector<int64_t> got;
+            walk.begin(o, d, dt, k0, k1);
+            int64_t k;
+            Vec3d p;
+            while (walk.next(k, p)) {
+                got.push_back(k);
+                const Vec3d q = o + (double(k) * dt) * d;
+                ASSERT_EQ(p, q) << "the point returned is the lattice point itself";
+            }
+            ASSERT_EQ(got, want) << "seed " << seed << " ray " << r << " dt " << dt;
+            samples += uint64_t(k1 - k0 + 1);
+            visited += got.size();
+        }
+        probes = walk.jumps();
+        EXPECT_GT(visited, 0u);
+        // the walk crosses empty nodes in jumps: far fewer jumps than lattice points
+        EXPECT_LT(probes * 20, samples) << "jumps " << probes << " of " << samples << " samples";
+    }
+}
+
+TEST(LatticeWalk, AnEmptyTreeYieldsNothingAndAFullLeafEverySample)
+{
+    MaskTree empty(false);
+    render::LatticeWalk w0(empty);
+    w0.begin(Vec3d(-50, 0.5, 0.5), Vec3d(1, 0, 0), 0.5, 0, 200);
+    int64_t k;
+    Vec3d p;
+    EXPECT_FALSE(w0.next(k, p));
+
+    MaskTree full(false);
+    full.sparseFill(CoordBBox(Coord(0), Coord(7)), true, true);
+    full.voxelizeActiveTiles();
+    render::LatticeWalk w1(full);
+    w1.begin(Vec3d(-10.25, 3.5, 3.5), Vec3d(1, 0, 0), 0.5, 0, 100);
+    std::vector<int64_t> got;
+    while (w1.next(k, p)) got.push_back(k);
+    // x in [0, 8): t in [10.25, 18.25): k = 21 .. 36
+    ASSERT_EQ(got.size(), 16u);
+    EXPECT_EQ(got.front(), 21);
+    EXPECT_EQ(got.back(), 36);
+}
+
+namespace {
+
+/// A random density with leaves, holes, an active tile and values around a visibility threshold.
+FloatGrid::Ptr randomDensity(uint32_t seed)
+{
+    auto g = FloatGrid::create(0.0f);
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> c(-40, 40);
+    std::uniform_real_distribution<float> v(0.0f, 1.0f);
+    auto acc = g->getAccessor();
+    for (int n = 0; n < 6000; ++n) acc.setValue(Coord(c(rng), c(rng), c(rng)), v(rng));
+    g->tree().addTile(1, Coord(128, 0, 0), 0.9f, true); // an active 128^3 tile, visible
+    g->tree().addTile(1, Coord(-256, 0, 0), 0.1f, true); // and one that is not
+    return g;
+}
+
+render::TransferTable thresholdTable(double lo)
+{
+    render::TransferFunction tf({{lo, 1, 1, 1, 0}, {lo + 0.1, 1, 1, 1, 1}, {1.0, 1, 1, 1, 1}});
+    return render::TransferTable(tf, 0.5);
+}
+
+} // namespace
+
+TEST(Occupancy, ACellIsActiveExactlyWhenTheTableCanShowItsEightValues)
+{
+    for (uint32_t seed : {5u, 6u}) {
+        const auto d = randomDensity(seed);
+        for (double lo : {0.3, 0.8}) {
+            const auto table = thresholdTable(lo);
+            const auto occ = render::buildOccupancy(*d, table);
+            EXPECT_EQ(occ->tree().activeTileCount(), 0u) << "the walk needs a tree of leaves only";
+            auto acc = d->getConstAccessor();
+            auto visible = [&](const Coord& ijk) {
+                float a = INFINITY, b = -INFINITY;
+                for (int k = 0; k < 8; ++k) {
+                    const float v = acc.getValue(ijk.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
+                    a = std::min(a, v);
+                    b = std::max(b, v);
+                }
+                return table.anyVisible(a, b);
+            };
+            // every cell around the data (leaf borders included): the tree agrees with brute force
+            size_t active = 0;
+            for (int x = -49; x <= 49; ++x)
+                for (int y = -49; y <= 49; ++y)
+                    for (int z = -49; z <= 49; ++z) {
+                        const Coord ijk(x, y, z);
+                        ASSERT_EQ(occ->tree().isValueOn(ijk), visible(ijk)) << ijk << " lo " << lo;
+                        active += visible(ijk);
+                    }
+            EXPECT_GT(active, 100u);
+            // the visible tile's cells, its border with the background included
+            EXPECT_TRUE(occ->tree().isValueOn(Coord(130, 5, 5)));
+            EXPECT_TRUE(occ->tree().isValueOn(Coord(127, 5, 5))) << "the cell that reaches into the tile";
+            EXPECT_FALSE(occ->tree().isValueOn(Coord(-200, 5, 5))) << "the invisible tile";
+            EXPECT_FALSE(occ->tree().isValueOn(Coord(1000, 0, 0)));
+        }
+    }
+}
+
+TEST(Occupancy, AVisibleBackgroundFillsTheActiveBox)
+{
+    const auto d = randomDensity(9);
+    render::TransferFunction tf({{-1.0, 1, 1, 1, 0.5}, {1.0, 1, 1, 1, 1}});
+    const auto occ = render::buildOccupancy(*d, render::TransferTable(tf, 0.5));
+    const CoordBBox box = d->evalActiveVoxelBoundingBox().expandBy(1);
+    EXPECT_EQ(occ->tree().activeVoxelCount(), box.volume());
+    EXPECT_EQ(occ->tree().activeTileCount(), 0u);
+}
+
+TEST(NormalPack, EveryRecordHoldsEachLevelsValueAtItsVoxel)
+{
+    std::vector<Vec3SGrid::Ptr> levels;
+    std::mt19937 rng(12);
+    std::uniform_int_distribution<int> c(-30, 30);
+    std::uniform_real_distribution<float> v(-1.0f, 1.0f);
+    for (int l = 0; l < 4; ++l) {
+        auto g = Vec3SGrid::create(Vec3s(0.0f));
+        auto acc = g->getAccessor();
+        std::mt19937 place(99); // the same voxels for every level ...
+        std::uniform_int_distribution<int> pc(-30, 30);
+        for (int n = 0; n < 3000; ++n) acc.setValue(Coord(pc(place), pc(place), pc(place)), Vec3s(v(rng), v(rng), v(rng)));
+        if (l == 2) acc.setValueOff(Coord(200, 0, 0), Vec3s(0.5f)); // ... but level 2 has a leaf level 0 lacks
+        if (l == 3) g->tree().prune(); // and level 3 a different layout of its own
+        levels.push_back(g);
+    }
+    for (int count : {1, 3, 4}) {
+        const auto pack = render::buildNormalPack(levels, count);
+        ASSERT_EQ(pack.levels, count);
+        ASSERT_EQ(pack.voxels, levels[0]->activeVoxelCount());
+        std::set<int32_t> seen;
+        for (auto it = pack.index->tree().cbeginValueOn(); it; ++it) {
+            const int32_t i = *it;
+            ASSERT_GE(i, 0);
+            ASSERT_LT(size_t(i), pack.voxels);
+            ASSERT_TRUE(seen.insert(i).second) << "each voxel its own record";
+            for (int l = 0; l < count; ++l)
+                ASSERT_EQ(pack.records[size_t(i) * count + l], levels[size_t(l)]->tree().getValue(it.getCoord()))
+                    << "level " << l << " at " << it.getCoord();
+        }
+        EXPECT_EQ(seen.size(), pack.voxels);
+        EXPECT_EQ(pack.index->tree().getValue(Coord(500, 500, 500)), -1);
+    }
+}
