@@ -2,12 +2,14 @@
 #include "classify/classify.h"
 #include "common/error.h"
 #include "gradient/gradient.h"
+#include "io/vdb_write.h"
 #include "stack/prepare.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
 #include <openvdb/io/File.h>
 #include <tbb/task_arena.h>
 #include <algorithm>
+#include <functional>
 #include <cmath>
 
 using namespace exshade;
@@ -318,6 +320,54 @@ TEST(StackFile, AMissingLevelIsReported)
     } catch (const FileError& e) {
         EXPECT_NE(std::string(e.what()).find("normal_level_2"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("s.vdb"), std::string::npos) << e.what();
+    }
+}
+
+TEST(StackFile, MetadataNumbersThatAreNotNumbersAreOneFileError)
+{
+    // found by fuzz_vdb: a level-sigma list holding a non-number made std::stod throw an untyped
+    // std::invalid_argument; a NaN threshold would make a NaN transfer function
+    const auto vol = grids::sample(grids::sphere(), {24, 24, 24});
+    auto r = prep(vol, stack::Filter::Gaussian, 2);
+    const std::string dir = tst::tempDir("stackmetanum");
+    const std::pair<std::string, std::function<void(stack::Stack&)>> cases[] = {
+        {"exshade_level_sigmas", [](stack::Stack& s) { s.info.levelSigmas.clear(); s.info.levelSigmas.push_back(-1.0); }},
+        {"exshade_visible_p99", [](stack::Stack& s) { s.info.p99 = std::nan(""); }},
+        {"exshade_threshold_lo", [](stack::Stack& s) { s.info.thresholdLo = INFINITY; }},
+        {"exshade_up", [](stack::Stack& s) { s.info.up = {0.0, 0.0, 0.0}; }},
+    };
+    for (const auto& [key, spoil] : cases) {
+        stack::Stack bad = r.stack;
+        spoil(bad);
+        const std::string path = dir + "/" + key + ".vdb";
+        stack::writeStack(path, bad);
+        try {
+            stack::readStack(path);
+            FAIL() << key << ": no error";
+        } catch (const FileError& e) {
+            EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+        }
+    }
+    // and the text the fuzzer wrote: not a number at all
+    stack::Stack text = r.stack;
+    const std::string path = dir + "/text.vdb";
+    stack::writeStack(path, text);
+    {
+        openvdb::io::File f(path);
+        f.open();
+        auto meta = f.getMetadata();
+        auto grids = f.getGrids();
+        f.close();
+        meta->removeMeta("exshade_level_sigmas");
+        meta->insertMeta("exshade_level_sigmas", openvdb::StringMetadata("0.5,x1"));
+        io::writeVdbAtomically(path, openvdb::GridCPtrVec(grids->begin(), grids->end()), *meta);
+    }
+    try {
+        stack::readStack(path);
+        FAIL() << "no error";
+    } catch (const FileError& e) {
+        EXPECT_NE(std::string(e.what()).find("'x1'"), std::string::npos) << e.what();
     }
 }
 

@@ -5,6 +5,8 @@
 #include <cctype>
 #include <openvdb/io/File.h>
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <sstream>
@@ -24,13 +26,22 @@ std::string joinDoubles(const std::vector<double>& v)
     return os.str();
 }
 
-std::vector<double> splitDoubles(const std::string& s)
+/// A comma-separated list of finite, non-negative numbers (exshade_level_sigmas); anything else
+/// is a FileError naming the file and the key.
+std::vector<double> splitDoubles(const std::string& path, const char* key, const std::string& s)
 {
     std::vector<double> v;
     std::stringstream ss(s);
     std::string item;
-    while (std::getline(ss, item, ','))
-        if (!item.empty()) v.push_back(std::stod(item));
+    while (std::getline(ss, item, ',')) {
+        if (item.empty()) continue;
+        errno = 0;
+        char* end = nullptr;
+        const double x = std::strtod(item.c_str(), &end);
+        if (end == item.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(x) || x < 0.0)
+            throw FileError(path, std::string(key) + " holds '" + item.substr(0, 32) + "', not a finite number >= 0");
+        v.push_back(x);
+    }
     return v;
 }
 
@@ -143,7 +154,7 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     in.scale = metaOr<double, DoubleMetadata>(*meta, "exshade_scale", defaults.scale);
     in.rangeSigma = metaOr<double, DoubleMetadata>(*meta, "exshade_range_sigma", defaults.rangeSigma);
     in.densitySigma = metaOr<double, DoubleMetadata>(*meta, "exshade_density_sigma", defaults.densitySigma);
-    in.levelSigmas = splitDoubles(metaOr<std::string, StringMetadata>(*meta, "exshade_level_sigmas", ""));
+    in.levelSigmas = splitDoubles(path, "exshade_level_sigmas", metaOr<std::string, StringMetadata>(*meta, "exshade_level_sigmas", ""));
     in.source = metaOr<std::string, StringMetadata>(*meta, "exshade_source", "");
     in.toolVersion = metaOr<std::string, StringMetadata>(*meta, "exshade_tool_version", "");
     in.commandLine = metaOr<std::string, StringMetadata>(*meta, "exshade_command_line", "");
@@ -160,6 +171,17 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     in.half = metaOr<bool, BoolMetadata>(*meta, "exshade_half", false);
     const Vec3d up = metaOr<Vec3d, Vec3DMetadata>(*meta, "exshade_up", Vec3d(0, 1, 0));
     in.up = {up[0], up[1], up[2]};
+    // every number the renderer and inspect compute with must be finite (a NaN threshold would
+    // make a NaN transfer function, a NaN up a NaN camera)
+    const std::pair<const char*, double> numbers[] = {
+        {"exshade_scale", in.scale}, {"exshade_range_sigma", in.rangeSigma}, {"exshade_density_sigma", in.densitySigma},
+        {"exshade_threshold_lo", in.thresholdLo}, {"exshade_threshold_hi", in.thresholdHi},
+        {"exshade_value_min", in.valueMin}, {"exshade_value_max", in.valueMax}, {"exshade_value_otsu", in.otsu},
+        {"exshade_visible_p01", in.p01}, {"exshade_visible_p50", in.p50}, {"exshade_visible_p99", in.p99},
+        {"exshade_up", up[0]}, {"exshade_up", up[1]}, {"exshade_up", up[2]}};
+    for (const auto& [key, value] : numbers)
+        if (!std::isfinite(value)) throw FileError(path, std::string(key) + " is not a finite number");
+    if (!(up.length() > 0.0)) throw FileError(path, "exshade_up is the zero vector");
     in.frame = metaOr<std::string, StringMetadata>(*meta, "exshade_frame", defaults.frame);
     if (in.frame != "RAS" && in.frame != "none")
         throw FileError(path, "exshade_frame is '" + in.frame + "' (expected RAS or none)");
