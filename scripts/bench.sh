@@ -8,6 +8,8 @@ bash scripts/build.sh
 mkdir -p docs/bench
 /usr/bin/python3 tests/bench/bench_render.py | tee docs/bench/render.md
 /usr/bin/python3 tests/bench/bench_prep.py | tee docs/bench/prep.md
+# VTK on its own ground and on exshade's, both on every core, interleaved (issue 9)
+/usr/bin/python3 tests/bench/bench_peers.py | tee docs/bench/peers.md
 # skipping: exshade's occupancy tree against OpenVDB's VolumeRayIntersector (stacks made above)
 {
   echo "# Empty-space skipping: occupancy tree against VolumeRayIntersector"

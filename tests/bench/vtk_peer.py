@@ -1,25 +1,35 @@
 #!/usr/bin/python3
-"""VTK's CPU ray caster (vtkFixedPointVolumeRayCastMapper) with shading on, as a peer for
-exshade-render: same volume, resolution and sample distance. Prints one line:
-'vtk frame_seconds=<median of N frames> first_seconds=<first frame, with setup>'.
-Usage: vtk_peer.py INPUT (.nii/.nii.gz or raw with --raw X,Y,Z,offset,spacing) --res W,H --step S
-       --lo L --hi H --eye X,Y,Z --lookat X,Y,Z --up X,Y,Z --fov DEG [--frames N] [--png OUT]"""
-import argparse, statistics, time, sys
+"""VTK's CPU ray caster (vtkFixedPointVolumeRayCastMapper), as a peer for exshade-render: the
+same volume, resolution, camera and sample distance. Runs off screen (under xvfb-run).
+Prints one line:
+  vtk threads=<what the mapper reports> first_seconds=<first frame: VTK builds its gradient and
+  min-max structures inside it> frame_seconds=<median of N later frames, each re-cast>
+Usage: vtk_peer.py INPUT (.nii/.nii.gz, or raw with --raw X,Y,Z,offset,spacing) --res W,H
+       --step MM --eye X,Y,Z --lookat X,Y,Z --up X,Y,Z --fov DEG
+       --ramp vtk | --ramp exshade --lo L --hi H   [--shade on|off] [--threads N] [--frames N] [--png OUT]
+--ramp vtk: VTK's setup of issue 9 (opacity 0 up to 40, rising to 0.6 at 120 and above; grey
+0.55 at 40 to white at 120). --ramp exshade: exshade's mri-brain preset on the stack's frame
+(opacity 0 at lo, 0.6 at 15%, 0.95 at 35%, 1 at hi; its colours). --threads: the mapper's thread
+count (default: every core); the count VTK reports back is printed, not assumed."""
+import argparse, os, statistics, time
 import vtk
 
 ap = argparse.ArgumentParser()
 ap.add_argument("input")
 ap.add_argument("--raw")
 ap.add_argument("--res", default="512,512")
-ap.add_argument("--step", type=float, default=0.5)
-ap.add_argument("--lo", type=float, required=True)
-ap.add_argument("--hi", type=float, required=True)
+ap.add_argument("--step", type=float, required=True, help="sample distance, world units (mm)")
+ap.add_argument("--ramp", choices=("vtk", "exshade"), required=True)
+ap.add_argument("--lo", type=float)
+ap.add_argument("--hi", type=float)
+ap.add_argument("--shade", choices=("on", "off"), default="on")
+ap.add_argument("--threads", type=int, default=os.cpu_count())
 ap.add_argument("--frames", type=int, default=5)
 ap.add_argument("--png")
-ap.add_argument("--eye")
-ap.add_argument("--lookat")
-ap.add_argument("--up")
-ap.add_argument("--fov", type=float, default=30.0)
+ap.add_argument("--eye", required=True)
+ap.add_argument("--lookat", required=True)
+ap.add_argument("--up", required=True)
+ap.add_argument("--fov", type=float, required=True)
 a = ap.parse_args()
 
 if a.raw:
@@ -36,33 +46,36 @@ else:
     r = vtk.vtkNIFTIImageReader()
     r.SetFileName(a.input)
 r.Update()
-img = r.GetOutput()
-spacing = min(img.GetSpacing())
+spacing = min(r.GetOutput().GetSpacing())
 
 w, h = (int(v) for v in a.res.split(","))
 mapper = vtk.vtkFixedPointVolumeRayCastMapper()
 mapper.SetInputConnection(r.GetOutputPort())
 mapper.SetAutoAdjustSampleDistances(0)
-mapper.SetSampleDistance(a.step * spacing)
-mapper.SetInteractiveSampleDistance(a.step * spacing)
+mapper.SetSampleDistance(a.step)
+mapper.SetInteractiveSampleDistance(a.step)
 mapper.SetImageSampleDistance(1.0)
-mapper.SetNumberOfThreads(0) if hasattr(mapper, "SetNumberOfThreads") else None
+mapper.SetNumberOfThreads(a.threads)
 
-# the same ramp exshade's relative presets use: transparent at lo, opaque from 35% of the way to hi
 op = vtk.vtkPiecewiseFunction()
-op.AddPoint(a.lo, 0.0)
-op.AddPoint(a.lo + 0.15 * (a.hi - a.lo), 0.6)
-op.AddPoint(a.lo + 0.35 * (a.hi - a.lo), 0.95)
-op.AddPoint(a.hi, 1.0)
 col = vtk.vtkColorTransferFunction()
-col.AddRGBPoint(a.lo, 0.85, 0.78, 0.72)
-col.AddRGBPoint(a.hi, 1.0, 0.98, 0.94)
+if a.ramp == "vtk":
+    op.AddPoint(40.0, 0.0)
+    op.AddPoint(120.0, 0.6)
+    col.AddRGBPoint(40.0, 0.55, 0.55, 0.55)
+    col.AddRGBPoint(120.0, 1.0, 1.0, 1.0)
+else:
+    rel = lambda u: a.lo + u * (a.hi - a.lo)
+    for u, al, c in ((0.0, 0.0, (0.85, 0.78, 0.72)), (0.15, 0.6, (0.92, 0.86, 0.80)),
+                     (0.35, 0.95, (0.96, 0.92, 0.86)), (1.0, 1.0, (1.0, 0.98, 0.94))):
+        op.AddPoint(rel(u), al)
+        col.AddRGBPoint(rel(u), *c)
 prop = vtk.vtkVolumeProperty()
 prop.SetScalarOpacity(op)
 prop.SetColor(col)
 prop.SetInterpolationTypeToLinear()
-prop.ShadeOn()
-prop.SetScalarOpacityUnitDistance(spacing)
+prop.SetShade(1 if a.shade == "on" else 0)
+prop.SetScalarOpacityUnitDistance(spacing)  # opacity per voxel, as exshade's transfer functions
 
 vol = vtk.vtkVolume()
 vol.SetMapper(mapper)
@@ -99,4 +112,4 @@ if a.png:
     pw.SetFileName(a.png)
     pw.SetInputConnection(wi.GetOutputPort())
     pw.Write()
-print("vtk frame_seconds=%.4f first_seconds=%.4f" % (statistics.median(times), first))
+print("vtk threads=%d first_seconds=%.4f frame_seconds=%.4f" % (mapper.GetNumberOfThreads(), first, statistics.median(times)))

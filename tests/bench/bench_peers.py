@@ -1,0 +1,154 @@
+#!/usr/bin/python3
+"""exshade-render against VTK's CPU ray caster on each one's own ground (issue 9): Colin27
+(ch2bet), 512x512, step 0.5 mm, in one run, interleaved, medians.
+
+Grounds:
+  VTK's:     camera on +x 396 mm from (89.5, 108.5, 79.5) in VTK's image coordinates, up +z,
+             44.8 deg; VTK's ramp: opacity 0 up to 40, rising to 0.6 at 120 and above; grey 0.55
+             at 40 to white at 120 (exshade gets the same ramp as a transfer-function file).
+  exshade's: exshade's default camera and its mri-brain preset (VTK gets the same camera, mapped
+             through the NIfTI sform into its image coordinates, and the same ramp).
+Modes: VTK shaded against exshade exaggerated (4 levels) and lit; VTK unshaded against exshade
+none. Threads: both on every core; VTK's count is the one its mapper reports back.
+Clock: each renderer's own wall-clock timer around one frame. "frame": acceleration structures
+built outside the timed frame for both (VTK: a later frame, after its first built the gradient
+and min-max structures; exshade: the render phase, after the scene build). "with build": both
+inside (VTK: its first frame, which also opens the window; exshade: scene build + render).
+Prints a markdown report. EXSHADE_BENCH_REPEATS sets the interleaved rounds (default 7)."""
+import gzip, os, re, shutil, struct, sys, tempfile, json
+sys.path.insert(0, os.path.dirname(__file__))
+from common import *
+
+REPEATS = int(os.environ.get("EXSHADE_BENCH_REPEATS", "7"))
+RENDER = os.path.join(BIN, "exshade-render")
+PREP = os.path.join(BIN, "exshade-prep")
+VTK_PEER = os.path.join(os.path.dirname(__file__), "vtk_peer.py")
+
+
+def sform(path):
+    """The NIfTI-1 sform rows (3x4) and pixdim of a .nii.gz."""
+    h = gzip.open(path).read(348)
+    pixdim = struct.unpack("<8f", h[76:108])
+    rows = [list(struct.unpack("<4f", h[280 + 16 * i:296 + 16 * i])) for i in range(3)]
+    return rows, pixdim[1:4]
+
+
+def solve3(m, b):
+    """x with m x = b, 3x3, by Cramer's rule."""
+    det = lambda a: (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+                     + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+    d = det(m)
+    out = []
+    for c in range(3):
+        mc = [[b[r] if k == c else m[r][k] for k in range(3)] for r in range(3)]
+        out.append(det(mc) / d)
+    return out
+
+
+def world_to_vtk(rows, pix, p, direction=False):
+    """exshade's world (the sform's RAS) to VTK's image coordinates (index times spacing; VTK's
+    NIfTI reader puts the sform aside and keeps the origin at 0)."""
+    m = [r[:3] for r in rows]
+    b = [p[i] - (0.0 if direction else rows[i][3]) for i in range(3)]
+    idx = solve3(m, b)
+    return [idx[i] * pix[i] for i in range(3)]
+
+
+def vtk_to_world(rows, pix, p, direction=False):
+    idx = [p[i] / pix[i] for i in range(3)]
+    return [sum(rows[r][k] * idx[k] for k in range(3)) + (0.0 if direction else rows[r][3]) for r in range(3)]
+
+
+def fmt(v):
+    return ",".join("%.6g" % x for x in v)
+
+
+def exshade(stack, args, tf=None):
+    cmd = [RENDER, stack, "-o", os.path.join(WORK, "peer.exr"), "--res", "512,512", "--step", "0.5", "--verbose"] + args
+    if tf:
+        cmd += ["--tf", tf]
+    t = run(cmd)
+    return {"render": number(r"render\s+([\d.]+) s", t), "build": number(r"build\s+([\d.]+) s", t),
+            "samples": number(r"([\d.]+) M samples", t), "shaded": number(r"\(([\d.]+) M shaded\)", t)}
+
+
+def vtk(args):
+    t = run(["xvfb-run", "-a", "/usr/bin/python3", VTK_PEER, COLIN, "--res", "512,512", "--step", "0.5",
+             "--frames", "5"] + args)
+    return {"threads": int(number(r"threads=(\d+)", t)), "frame": number(r"frame_seconds=([\d.]+)", t),
+            "first": number(r"first_seconds=([\d.]+)", t)}
+
+
+def main():
+    if shutil.which("xvfb-run") is None:
+        sys.exit("bench_peers: xvfb-run is missing (scripts/setup.sh --bench installs the peers)")
+    os.makedirs(WORK, exist_ok=True)
+    stack = ensure(os.path.join(WORK, "ch2bet.vdb"), [PREP, COLIN, "-o", os.path.join(WORK, "ch2bet.vdb"), "--quiet"])
+    rows, pix = sform(COLIN)
+    meta = run(["vdb_print", "-m", stack])
+    lo = number(r"exshade_threshold_lo: ([\d.eE+-]+)", meta)
+    hi = number(r"exshade_visible_p99: ([\d.eE+-]+)", meta)
+    ramp = os.path.join(WORK, "vtk-ramp.json")
+    with open(ramp, "w") as f:
+        json.dump({"space": "value", "points": [[40, 0.55, 0.55, 0.55, 0.0], [120, 1.0, 1.0, 1.0, 0.6]]}, f)
+
+    # VTK's camera, in both frames
+    v_look, v_eye, v_up = [89.5, 108.5, 79.5], [89.5 + 396.0, 108.5, 79.5], [0.0, 0.0, 1.0]
+    e_look, e_eye, e_up = vtk_to_world(rows, pix, v_look), vtk_to_world(rows, pix, v_eye), vtk_to_world(rows, pix, v_up, True)
+    vtk_cam_ex = ["--eye", fmt(e_eye), "--lookat", fmt(e_look), "--up", fmt(e_up), "--fov", "44.8"]
+    vtk_cam_vtk = ["--eye=" + fmt(v_eye), "--lookat=" + fmt(v_look), "--up=" + fmt(v_up), "--fov=44.8"]
+    # exshade's default camera, in both frames
+    t = run([RENDER, stack, "-o", os.path.join(WORK, "peer.exr"), "--res", "64,64", "--verbose"])
+    eye, look, up, fov = re.search(r"camera\s+eye (\S+) lookat (\S+) up (\S+) fov (\S+)", t).groups()
+    vec = lambda s: [float(x) for x in s.split(",")]
+    ex_cam_vtk = ["--eye=" + fmt(world_to_vtk(rows, pix, vec(eye))), "--lookat=" + fmt(world_to_vtk(rows, pix, vec(look))),
+                  "--up=" + fmt(world_to_vtk(rows, pix, vec(up), True)), "--fov=" + fov]
+
+    grounds = [
+        ("VTK's camera and ramp", vtk_cam_ex, ramp, vtk_cam_vtk + ["--ramp", "vtk"]),
+        ("exshade's camera and mri-brain ramp", [], None, ex_cam_vtk + ["--ramp", "exshade", "--lo=%g" % lo, "--hi=%g" % hi]),
+    ]
+    runs = {}
+    def add(key, r):
+        runs.setdefault(key, []).append(r)
+    for rep in range(REPEATS):
+        for g, (name, excam, tf, vtkargs) in enumerate(grounds):
+            add((g, "vtk", "on"), vtk(vtkargs + ["--shade", "on"]))
+            add((g, "ex", "exaggerated"), exshade(stack, excam + ["--shading", "exaggerated"], tf))
+            add((g, "ex", "lit"), exshade(stack, excam + ["--shading", "lit"], tf))
+            add((g, "vtk", "off"), vtk(vtkargs + ["--shade", "off"]))
+            add((g, "ex", "none"), exshade(stack, excam + ["--shading", "none"], tf))
+        # threads: exshade exaggerated on VTK's ground, 1 against all
+        add(("t1",), exshade(stack, vtk_cam_ex + ["--threads", "1"], ramp))
+        add(("t2",), exshade(stack, vtk_cam_ex + ["--threads", "0"], ramp))
+        print("round %d of %d done" % (rep + 1, REPEATS), file=sys.stderr)
+
+    med = lambda key, field: median([r[field] for r in runs[key]])
+    print("# exshade-render against VTK, each on its own ground\n")
+    print("Command: `/usr/bin/python3 tests/bench/bench_peers.py` (via `scripts/bench.sh`). Colin27 ch2bet, "
+          "512x512, step 0.5 mm; %d interleaved rounds, medians. VTK 9 `vtkFixedPointVolumeRayCastMapper` under "
+          "xvfb-run; each renderer timed by its own wall clock around one frame." % REPEATS)
+    print("Machine: %s.\n" % machine())
+    threads = sorted({r["threads"] for k, v in runs.items() if k[1:2] == ("vtk",) for r in v})
+    print("VTK's mapper reported %s thread(s) (asked for %d); exshade ran on all %d cores (TBB).\n" %
+          ("/".join(map(str, threads)), os.cpu_count(), os.cpu_count()))
+    print("| ground | VTK mode | VTK frame s | VTK first frame s | exshade model | exshade frame s | exshade build + frame s | "
+          "exshade / VTK (frame) | target | M samples (shaded) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5}
+    for g, (name, _, _, _) in enumerate(grounds):
+        for vmode, models in (("on", ("exaggerated", "lit")), ("off", ("none",))):
+            vf, v1 = med((g, "vtk", vmode), "frame"), med((g, "vtk", vmode), "first")
+            for m in models:
+                ef, eb = med((g, "ex", m), "render"), med((g, "ex", m), "build")
+                ratio = ef / vf
+                print("| %s | %s | %.4f | %.3f | %s | %.4f | %.4f | %.2f | <= %.1f: %s | %.2f (%.2f) |" % (
+                    name, "shaded" if vmode == "on" else "unshaded", vf, v1, m, ef, ef + eb, ratio, targets[m],
+                    "met" if ratio <= targets[m] else "not met", med((g, "ex", m), "samples"), med((g, "ex", m), "shaded")))
+    t1, t2 = med(("t1",), "render"), med(("t2",), "render")
+    print("\nexshade exaggerated on VTK's ground, 1 thread %.4f s, all %d threads %.4f s: %.2fx (target >= 1.8x)." %
+          (t1, os.cpu_count(), t2, t1 / t2))
+
+
+if __name__ == "__main__":
+    main()
