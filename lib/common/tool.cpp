@@ -41,6 +41,13 @@ void preferHugePages(char** argv)
     else ::unsetenv("GLIBC_TUNABLES");
 }
 
+void exitDone()
+{
+    std::fflush(stdout);
+    std::fflush(stderr);
+    std::_Exit(0);
+}
+
 void requireDirectoryFor(const std::string& path)
 {
     const auto slash = path.rfind('/');

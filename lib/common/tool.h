@@ -22,6 +22,10 @@ int runTool(const char* name, const std::function<int()>& body);
 /// not apply or the exec fails; EXSHADE_HUGE_PAGES=0 turns it off.
 void preferHugePages(char** argv);
 void requireDirectoryFor(const std::string& outputPath);
+/// Ends a tool whose every output is written and closed: flushes stdout and stderr and leaves
+/// with status 0 without running destructors, so the hundreds of MB of tree nodes a run holds
+/// are returned to the system at once rather than freed node by node (docs/BENCHMARKS.md).
+[[noreturn]] void exitDone();
 
 class ThreadLimit {
 public:

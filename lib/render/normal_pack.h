@@ -33,16 +33,19 @@ public:
 
     void operator()(float x, float y, float z, openvdb::Vec3s* out)
     {
-        int32_t idx[8];
-        const openvdb::Vec3f f = fetchCell(mAcc, x, y, z, idx);
-        const float u = f[0], v = f[1], w = f[2];
+        const openvdb::Coord ijk = cellOf(x, y, z);
+        if (ijk != mCell) { // consecutive samples in one cell reuse its 8 indices
+            fetchCell(mAcc, ijk, mIdx);
+            mCell = ijk;
+        }
+        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         const float wx[2] = {1.0f - u, u}, wy[2] = {1.0f - v, v}, wz[2] = {1.0f - w, w};
         const int L = mPack.levels;
         for (int l = 0; l < L; ++l) out[l] = openvdb::Vec3s(0.0f);
         for (int k = 0; k < 8; ++k) {
-            if (idx[k] < 0) continue;
+            if (mIdx[k] < 0) continue;
             const float wt = wx[(k >> 2) & 1] * wy[(k >> 1) & 1] * wz[k & 1];
-            const openvdb::Vec3s* r = mPack.records.get() + size_t(idx[k]) * L;
+            const openvdb::Vec3s* r = mPack.records.get() + size_t(mIdx[k]) * L;
             for (int l = 0; l < L; ++l) out[l] += wt * r[l];
         }
     }
@@ -50,6 +53,8 @@ public:
 private:
     const NormalPack& mPack;
     openvdb::tree::ValueAccessor<const openvdb::Int32Tree> mAcc;
+    openvdb::Coord mCell{INT32_MIN, INT32_MIN, INT32_MIN};
+    int32_t mIdx[8];
 };
 
 } // namespace exshade::render

@@ -5,6 +5,7 @@
 #pragma once
 #include <openvdb/openvdb.h>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 namespace exshade::render {
@@ -21,24 +22,42 @@ inline int fastFloor(float x)
     return i - (float(i) > x);
 }
 
-/// The 8 voxels of the cell at floor(x, y, z), c[(dx << 2) | (dy << 1) | dz], and the cell's
-/// fractional position (u, v, w). A cell inside one leaf reads the leaf's buffer directly.
+/// The cell a sample at (x, y, z) blends: the voxel floor(p).
+inline openvdb::Coord cellOf(float x, float y, float z) { return {fastFloor(x), fastFloor(y), fastFloor(z)}; }
+
+/// The 8 voxels of the cell at ijk, c[(dx << 2) | (dy << 1) | dz]. A cell inside one leaf reads
+/// the leaf's buffer directly; a cell inside an 8^3 block without a leaf holds that block's one
+/// value (a tile's or the background); a cell across leaves reads its voxels one by one.
+template<typename AccT, typename ValueT>
+inline void fetchCell(AccT& acc, const openvdb::Coord& ijk, ValueT c[8])
+{
+    const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
+    if (lx < 7 && ly < 7 && lz < 7) {
+        if (const auto* leaf = acc.probeConstLeaf(ijk)) {
+            const ValueT* d = leaf->buffer().data() + ((lx << 6) | (ly << 3) | lz);
+            c[0] = d[0]; c[1] = d[1]; c[2] = d[8]; c[3] = d[9];
+            c[4] = d[64]; c[5] = d[65]; c[6] = d[72]; c[7] = d[73];
+        } else {
+            const ValueT v = acc.getValue(ijk);
+            for (int k = 0; k < 8; ++k) c[k] = v;
+        }
+        return;
+    }
+    for (int k = 0; k < 8; ++k) c[k] = acc.getValue(ijk.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
+}
+
+/// The 8 voxels of the cell at floor(x, y, z) (see fetchCell above), and the sample's fractional
+/// position (u, v, w) in it.
 template<typename AccT, typename ValueT>
 inline openvdb::Vec3f fetchCell(AccT& acc, float x, float y, float z, ValueT c[8])
 {
-    const openvdb::Coord ijk{fastFloor(x), fastFloor(y), fastFloor(z)};
-    const int lx = ijk[0] & 7, ly = ijk[1] & 7, lz = ijk[2] & 7;
-    const auto* leaf = (lx < 7 && ly < 7 && lz < 7) ? acc.probeConstLeaf(ijk) : nullptr;
-    if (leaf) {
-        const ValueT* d = leaf->buffer().data() + ((lx << 6) | (ly << 3) | lz);
-        c[0] = d[0]; c[1] = d[1]; c[2] = d[8]; c[3] = d[9];
-        c[4] = d[64]; c[5] = d[65]; c[6] = d[72]; c[7] = d[73];
-    } else {
-        for (int k = 0; k < 8; ++k) c[k] = acc.getValue(ijk.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
-    }
+    const openvdb::Coord ijk = cellOf(x, y, z);
+    fetchCell(acc, ijk, c);
     return {x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2])};
 }
 
+/// Trilinear reconstruction; consecutive samples in the same cell reuse its 8 values (a ray at
+/// step 0.5 voxel takes one to two samples in each cell it crosses).
 template<typename GridT>
 class Trilinear {
 public:
@@ -49,9 +68,13 @@ public:
 
     ValueT operator()(float x, float y, float z)
     {
-        ValueT c[8];
-        const openvdb::Vec3f f = fetchCell(mAcc, x, y, z, c);
-        const float u = f[0], v = f[1], w = f[2];
+        const openvdb::Coord ijk = cellOf(x, y, z);
+        if (ijk != mCell) {
+            fetchCell(mAcc, ijk, mC);
+            mCell = ijk;
+        }
+        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
+        const ValueT* c = mC;
         const ValueT c00 = c[0] + (c[1] - c[0]) * w, c01 = c[2] + (c[3] - c[2]) * w;
         const ValueT c10 = c[4] + (c[5] - c[4]) * w, c11 = c[6] + (c[7] - c[6]) * w;
         const ValueT c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
@@ -60,6 +83,8 @@ public:
 
 private:
     openvdb::tree::ValueAccessor<const TreeT> mAcc;
+    openvdb::Coord mCell{INT32_MIN, INT32_MIN, INT32_MIN}; ///< the cell mC holds (none yet)
+    ValueT mC[8];
 };
 
 } // namespace exshade::render

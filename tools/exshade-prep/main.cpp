@@ -174,6 +174,6 @@ int main(int argc, char** argv)
                 std::printf("  peak memory    %s\n", formatBytes(double(peakMemoryBytes())).c_str());
             }
         }
-        return 0;
+        exitDone(); // every output written: no teardown
     });
 }

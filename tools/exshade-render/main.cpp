@@ -340,6 +340,6 @@ int main(int argc, char** argv)
                 std::printf("  write   %8.3f s\n", writeSeconds);
             }
         }
-        return 0;
+        exitDone(); // every output written: no teardown
     });
 }
