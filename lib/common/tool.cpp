@@ -33,7 +33,10 @@ void preferHugePages(char** argv)
     std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
     std::string line;
     if (!std::getline(mode, line) || line.find("[madvise]") == std::string::npos) return;
-    const std::string value = current.empty() ? "glibc.malloc.hugetlb=1" : current + ":glibc.malloc.hugetlb=1";
+    // and keep freed memory (scratch buffers of the reads) for reuse rather than trim it and
+    // fault it in again, 2 MB at a time
+    const std::string ours = "glibc.malloc.hugetlb=1:glibc.malloc.trim_threshold=4294967295:glibc.malloc.mmap_threshold=33554432";
+    const std::string value = current.empty() ? ours : current + ":" + ours;
     if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
     ::execv("/proc/self/exe", argv);
     // the exec failed (no /proc, say): run on as we are, with the variable as it was
