@@ -45,6 +45,8 @@ add_executable(bench_skipping bench/bench_skipping.cpp)
 target_link_libraries(bench_skipping PRIVATE exshade_render)
 add_executable(bench_look bench/bench_look.cpp)
 target_link_libraries(bench_look PRIVATE exshade_render)
+add_executable(opacity_grid bench/opacity_grid.cpp)
+target_link_libraries(opacity_grid PRIVATE exshade_render)
 add_executable(bench_gradient bench/bench_gradient.cpp)
 target_link_libraries(bench_gradient PRIVATE exshade_classify exshade_gradient)
 

@@ -9,7 +9,9 @@ Grounds:
   exshade's: exshade's default camera and its mri-brain preset (VTK gets the same camera, mapped
              through the NIfTI sform into its image coordinates, and the same ramp).
 Modes: VTK shaded against exshade exaggerated (4 levels) and lit; VTK unshaded against exshade
-none. Threads: both on every core; VTK's count is the one its mapper reports back.
+none. vdb_render (OpenVDB's renderer, Debian's libopenvdb-tools) renders an opacity-matched grid
+(build/tests/opacity_grid: sigma = -ln(1 - alpha) per mm of the same ramp, absorb + scatter = 1),
+its own single scattering with a shadow ray per sample (-shadowstep 3): more work per sample. Threads: both on every core; VTK's count is the one its mapper reports back.
 Clock: each renderer's own wall-clock timer around one frame. "frame": acceleration structures
 built outside the timed frame for both (VTK: a later frame, after its first built the gradient
 and min-max structures; exshade: the render phase, after the scene build). "with build": both
@@ -79,6 +81,15 @@ def vtk(args):
             "first": number(r"first_seconds=([\d.]+)", t)}
 
 
+OPACITY_GRID = os.path.join(ROOT, "build", "tests", "opacity_grid")
+
+
+def vdb_render(grid, cam):
+    t = run(["vdb_render", grid, os.path.join(WORK, "peer-vdb_render.png"), "-res", "512x512", "-step", "0.5", "-cpus", "0",
+             "-absorb", "0.1,0.1,0.1", "-scatter", "0.9,0.9,0.9", "-v"] + cam)
+    return {"frame": float(re.findall(r"completed in ([\d.]+) sec", t)[-1])}
+
+
 def main():
     if shutil.which("xvfb-run") is None:
         sys.exit("bench_peers: xvfb-run is missing (scripts/setup.sh --bench installs the peers)")
@@ -108,6 +119,14 @@ def main():
         ("VTK's camera and ramp", vtk_cam_ex, ramp, vtk_cam_vtk + ["--ramp", "vtk"]),
         ("exshade's camera and mri-brain ramp", [], None, ex_cam_vtk + ["--ramp", "exshade", "--lo=%g" % lo, "--hi=%g" % hi]),
     ]
+    # vdb_render: the same cameras (exshade's world frame: the stack's transform), opacity-matched grids
+    ex_default_cam = ["-translate", eye, "-lookat", look, "-up", up, "-fov", fov]
+    vdb_cams = [["-translate", fmt(e_eye), "-lookat", fmt(e_look), "-up", fmt(e_up), "-fov", "44.8"], ex_default_cam]
+    vdb_grids = []
+    for g, tfarg in enumerate((ramp, "mri-brain")):
+        out = os.path.join(WORK, "opacity-%d.vdb" % g)
+        run([OPACITY_GRID, stack, tfarg, out])
+        vdb_grids.append(out)
     runs = {}
     def add(key, r):
         runs.setdefault(key, []).append(r)
@@ -118,6 +137,7 @@ def main():
             add((g, "ex", "lit"), exshade(stack, excam + ["--shading", "lit"], tf))
             add((g, "vtk", "off"), vtk(vtkargs + ["--shade", "off"]))
             add((g, "ex", "none"), exshade(stack, excam + ["--shading", "none"], tf))
+            add((g, "vdb_render"), vdb_render(vdb_grids[g], vdb_cams[g]))
         # threads: exshade exaggerated on VTK's ground, 1 against all
         add(("t1",), exshade(stack, vtk_cam_ex + ["--threads", "1"], ramp))
         add(("t2",), exshade(stack, vtk_cam_ex + ["--threads", "0"], ramp))
@@ -145,6 +165,11 @@ def main():
                 print("| %s | %s | %.4f | %.3f | %s | %.4f | %.4f | %.2f | <= %.1f: %s | %.2f (%.2f) |" % (
                     name, "shaded" if vmode == "on" else "unshaded", vf, v1, m, ef, ef + eb, ratio, targets[m],
                     "met" if ratio <= targets[m] else "not met", med((g, "ex", m), "samples"), med((g, "ex", m), "shaded")))
+    print("\n| ground | vdb_render frame s (shadow rays) | exshade exaggerated frame s | exshade / vdb_render |")
+    print("|---|---|---|---|")
+    for g, (name, _, _, _) in enumerate(grounds):
+        vf, ef = med((g, "vdb_render"), "frame"), med((g, "ex", "exaggerated"), "render")
+        print("| %s | %.4f | %.4f | %.2f |" % (name, vf, ef, ef / vf))
     t1, t2 = med(("t1",), "render"), med(("t2",), "render")
     print("\nexshade exaggerated on VTK's ground, 1 thread %.4f s, all %d threads %.4f s: %.2fx (target >= 1.8x)." %
           (t1, os.cpu_count(), t2, t1 / t2))
