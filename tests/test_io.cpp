@@ -209,6 +209,21 @@ TEST(Raw, SizeMismatchAndNaNAreRejected)
     EXPECT_NE(msg.find("n.raw"), std::string::npos) << msg;
 }
 
+TEST(Raw, UpIsPlusYUnlessGivenAndIsStoredAsAUnitVector)
+{
+    const std::string dir = tst::tempDir("rawup");
+    std::vector<float> v(60, 1.0f);
+    writeRaw(dir + "/a.raw", v, false);
+    io::ImportOptions o;
+    o.dims = std::array<int, 3>{3, 4, 5};
+    o.type = io::RawType::F32;
+    EXPECT_EQ(io::readRaw(dir + "/a.raw", o).up, (std::array<double, 3>{0.0, 1.0, 0.0}));
+    o.up = std::array<double, 3>{0.0, 0.0, 2.0};
+    EXPECT_EQ(io::readRaw(dir + "/a.raw", o).up, (std::array<double, 3>{0.0, 0.0, 1.0}));
+    o.up = std::array<double, 3>{0.0, 0.0, 0.0};
+    EXPECT_THROW(io::readRaw(dir + "/a.raw", o), UsageError);
+}
+
 TEST(Raw, TheUncHeadLoadsBehindItsHeader)
 {
     const std::string path = "/usr/share/doc/libvolpack1-dev/examples/brainsmall.den";

@@ -79,7 +79,7 @@ TEST(PrepCli, HelpListsEveryOptionWithItsDefault)
     ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " --help", &log), 0);
     for (const char* opt : {"--estimator", "--filter", "--levels", "--scale", "--range-sigma", "--threshold",
                             "--threads", "--half", "--verbose", "--quiet", "--dims", "--type", "--offset",
-                            "--endian", "--spacing", "--window", "--grid"})
+                            "--endian", "--up", "--spacing", "--window", "--grid"})
         EXPECT_NE(log.find(opt), std::string::npos) << opt;
     EXPECT_NE(log.find("default: bspline"), std::string::npos);
     EXPECT_NE(log.find("default: bilateral"), std::string::npos);
@@ -174,6 +174,18 @@ TEST(PrepCli, OptionsThatDoNotApplyToTheInputAreBadUsage)
     expectFailure(nii + " --offset 62", dir() + "/na3.vdb", "--offset", 2);
     expectFailure(nrrd + " --endian big", dir() + "/na4.vdb", "--endian", 2);
     expectFailure(vdb + " --spacing 1,1,2", dir() + "/na5.vdb", "--spacing", 2);
+    expectFailure(nii + " --up 0,0,1", dir() + "/na6.vdb", "--up", 2);
+}
+
+TEST(PrepCli, RawUpIsRecordedInTheStack)
+{
+    const std::string raw = scene("sphere", "raw", "24,24,24"), out = dir() + "/up.vdb";
+    std::string log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + raw + " --dims 24,24,24 --type f32 --up 0,0,3 -o " + out + " --quiet",
+                       &log), 0) << log;
+    std::string listing;
+    ASSERT_EQ(tst::run("vdb_print -l " + out, &listing), 0) << listing;
+    EXPECT_NE(listing.find("exshade_up: [0, 0, 1]"), std::string::npos) << listing;
 }
 
 TEST(PrepCli, TheWorldFrameIsReported)

@@ -335,6 +335,12 @@ Volume readRaw(const std::string& path, const ImportOptions& options)
     v.source = path;
     v.format = "raw";
     v.frameSource = "spacing";
+    if (options.up) {
+        const auto& u = *options.up;
+        const double len = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        if (!(len > 0.0 && std::isfinite(len))) throw UsageError("--up must be a non-zero, finite vector");
+        v.up = {u[0] / len, u[1] / len, u[2] / len};
+    }
     return v;
 }
 

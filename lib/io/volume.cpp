@@ -150,6 +150,7 @@ void checkOptionsApply(const std::string& path, const std::string& format, const
         if (o.type) throw UsageError("--type applies to raw input (with --dims) only, not to " + path + " (" + format + ")");
         if (o.offset) throw UsageError("--offset applies to raw input (with --dims) only, not to " + path + " (" + format + ")");
         if (o.bigEndian) throw UsageError("--endian applies to raw input (with --dims) only, not to " + path + " (" + format + ")");
+        if (o.up) throw UsageError("--up applies to raw input (with --dims) only, not to " + path + " (" + format + ")");
     }
     if (format == "vdb" && o.spacingGiven)
         throw UsageError("--spacing applies to raw, NIfTI and NRRD input, not to .vdb (its transform is kept)");
@@ -165,7 +166,7 @@ const std::vector<Reader>& readers()
          [](const std::string& p, const ImportOptions&) { return readNifti(p); }},
         {"nrrd", {".nrrd", ".nhdr"}, "NRRD (teem), any encoding teem reads",
          [](const std::string& p, const ImportOptions&) { return readNrrd(p); }},
-        {"raw", {}, "headerless voxels, with --dims (and --type, --offset, --endian)",
+        {"raw", {}, "headerless voxels, with --dims (and --type, --offset, --endian, --up)",
          [](const std::string& p, const ImportOptions& o) { return readRaw(p, o); }},
     };
     return table;

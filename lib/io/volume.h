@@ -27,6 +27,8 @@ struct ImportOptions {
     std::optional<RawType> type;            ///< raw: voxel type (default kRawType)
     std::optional<uint64_t> offset;         ///< raw: bytes to skip (a header; default kRawOffset)
     std::optional<bool> bigEndian;          ///< raw: byte order (default kRawBigEndian)
+    /// raw: the world direction that is up for a viewer (Volume::up; default +y), non-zero
+    std::optional<std::array<double, 3>> up;
     static constexpr RawType kRawType = RawType::U8;
     static constexpr uint64_t kRawOffset = 0;
     static constexpr bool kRawBigEndian = false; ///< little-endian

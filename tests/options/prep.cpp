@@ -60,6 +60,7 @@ TEST(PrepOptions, ValuesAreParsedStrictlyAndNameTheOption)
     EXPECT_EQ(usageError({"a.nii", "-o", "b.vdb", "--levels=9"}), "--levels: 9 is out of range [1, 8]");
     EXPECT_EQ(usageError({"a.nii", "-o", "b.vdb", "--scale", "1x"}), "--scale: '1x' is not a number");
     EXPECT_EQ(usageError({"a.nii", "-o", "b.vdb", "--dims", "1,2"}), "--dims: '1,2' needs 3 comma-separated integers");
+    EXPECT_EQ(usageError({"a.nii", "-o", "b.vdb", "--up", "0,0,0"}), "--up must be a non-zero vector");
     EXPECT_NE(usageError({"a.nii", "-o", "b.vdb", "--estimator", "sobel"}).find("bspline"), std::string::npos);
     EXPECT_EQ(usageError({"a.nii", "-o"}), "-o needs a value");
     EXPECT_EQ(usageError({"a.nii", "--output"}), "--output needs a value");

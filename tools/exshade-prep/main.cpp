@@ -6,6 +6,7 @@
 #include "common/progress.h"
 #include "common/tool.h"
 #include "stack/prepare.h"
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -50,6 +51,13 @@ cli::CommandLine commandLine(Cli& c)
         if (v != "little" && v != "big") throw UsageError("--endian: 'little' or 'big', not '" + v + "'");
         im.bigEndian = v == "big";
     }, io::ImportOptions::kRawBigEndian ? "big" : "little");
+    cl.option("--up", "X,Y,Z", "raw: the world direction that is up on screen; the default camera orbits about it",
+              [&im](const std::string& v) {
+                  const auto d = parseDoubleList("--up", v, 3, -1e9, 1e9);
+                  if (!(std::fabs(d[0]) + std::fabs(d[1]) + std::fabs(d[2]) > 0.0))
+                      throw UsageError("--up must be a non-zero vector");
+                  im.up = std::array<double, 3>{d[0], d[1], d[2]};
+              }, "0,1,0");
     cl.option("--spacing", "SX,SY,SZ", "voxel spacing in world units, keeping the file's axis directions",
               [&im](const std::string& v) {
                   const auto d = parseDoubleList("--spacing", v, 3, 1e-9, 1e9);
