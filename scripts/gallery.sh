@@ -15,7 +15,7 @@ CMDS=()
 run() { CMDS+=("$*"); "$@"; }
 prep() { # NAME INPUT [options]
   local name=$1 input=$2; shift 2
-  if [[ ! -f out/look/$name.vdb || $B/exshade-prep -nt out/look/$name.vdb ]]; then
+  if [[ ! -f out/look/$name.vdb || $B/exshade-prep -nt out/look/$name.vdb || $input -nt out/look/$name.vdb ]]; then
     run $B/exshade-prep --quiet "$input" -o "out/look/$name.vdb" "$@"
   else
     CMDS+=("$B/exshade-prep $input -o out/look/$name.vdb $*")
@@ -51,10 +51,12 @@ cat > "$MD.tmp" <<'HEAD'
 
 Every figure below is made by `scripts/gallery.sh` from the project's own data: the Colin27
 brain and head and the INIA19 macaque brain (Debian's `mricron-data`), the UNC head MRI
-(`libvolpack1-dev`) and the analytic sphere (`exshade-scenes`). Each is rendered at 384x384 with
-the default camera, transfer function and light (upper left), and the panels are joined with
-OpenImageIO's `oiiotool`. Below each figure, the commands that made it (the stacks come from
-`scripts/look.sh` where they exist). Judge for yourself: the look is the product.
+(`libvolpack1-dev`), the InVesalius head CT (`invesalius-examples`), the ITK T1 head MRI
+(`insighttoolkit5-examples`) and the analytic sphere (`exshade-scenes`). Each is rendered at
+384x384 with the default camera, transfer function and light (upper left) unless its caption says
+otherwise, and the panels are joined with OpenImageIO's `oiiotool`. Below each figure, the
+commands that made it (the stacks come from `scripts/look.sh` where they exist). Judge for
+yourself: the look is the product.
 
 HEAD
 
@@ -107,12 +109,31 @@ prep ch2-head $T/ch2.nii.gz
 prep inia19 $T/inia19-t1-brain.nii.gz
 prep unc-head /usr/share/doc/libvolpack1-dev/examples/brainsmall.den --dims 128,128,84 --type u8 --offset 62 --spacing 2,2,2
 prep ch2better $T/ch2better.nii.gz
-for v in ch2bet ch2better ch2-head inia19 unc-head; do
+prep itk-t1 /usr/share/doc/insighttoolkit5-examples/examples/Data/KmeansTest_T1UCharRaw.nii.gz
+# the InVesalius head CT: the project file is a gzipped tar; matrix.dat is raw int16 (HU), z up
+INV=/usr/share/doc/invesalius-examples/examples/Cranium.inv3
+CMDS+=("tar xzf $INV -O tmpocjcea/matrix.dat > out/look/ct-head.raw")
+if [[ ! -f out/look/ct-head.raw || $INV -nt out/look/ct-head.raw ]]; then
+  tar xzf $INV -O tmpocjcea/matrix.dat > out/look/ct-head.raw.tmp && mv out/look/ct-head.raw.tmp out/look/ct-head.raw
+fi
+prep ct-head out/look/ct-head.raw --dims 256,256,108 --type i16 --spacing 0.9570312,0.9570312,1.5 --up 0,0,1
+for v in ch2bet ch2better ch2-head inia19 unc-head itk-t1 ct-head; do
   render $v real-$v-lit.png --shading lit
   render $v real-$v-toon.png --shading toon
   render $v real-$v-exaggerated.png
   mosaic real-$v.png 3 real-$v-lit.png real-$v-toon.png real-$v-exaggerated.png
   figure real-$v.png "$v: lit, toon (a = 4) and exaggerated (defaults)"
 done
+# the CT from the front left, where its headrest hides less of the skull, and with ct-soft
+render ct-head real-ct-head-oblique-lit.png --shading lit --azimuth -45
+render ct-head real-ct-head-oblique-toon.png --shading toon --azimuth -45
+render ct-head real-ct-head-oblique-exaggerated.png --azimuth -45
+mosaic real-ct-head-oblique.png 3 real-ct-head-oblique-lit.png real-ct-head-oblique-toon.png real-ct-head-oblique-exaggerated.png
+figure real-ct-head-oblique.png "ct-head at --azimuth -45: lit, toon (a = 4) and exaggerated (defaults otherwise)"
+render ct-head real-ct-head-soft-lit.png --shading lit --tf ct-soft
+render ct-head real-ct-head-soft-toon.png --shading toon --tf ct-soft
+render ct-head real-ct-head-soft-exaggerated.png --tf ct-soft
+mosaic real-ct-head-soft.png 3 real-ct-head-soft-lit.png real-ct-head-soft-toon.png real-ct-head-soft-exaggerated.png
+figure real-ct-head-soft.png "ct-head with --tf ct-soft: lit, toon (a = 4) and exaggerated (defaults otherwise)"
 mv "$MD.tmp" "$MD"
 echo "wrote $MD and docs/gallery/"

@@ -11,7 +11,7 @@ PACKAGES=(
   libglm-dev libtbb-dev libblosc-dev zlib1g-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libnifti2-dev libteem-dev
-  mricron-data libvolpack1-dev
+  mricron-data libvolpack1-dev invesalius-examples insighttoolkit5-examples
   python3-matplotlib
 )
 

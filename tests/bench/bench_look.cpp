@@ -3,9 +3,13 @@
 // exaggerated shading over a grid of the parameters that set the look, at 512^2 with the default
 // camera and transfer function, and writes one CSV row per image: the statistics and their ratios
 // to lit shading of the same stack and camera.
-// Usage: bench_look OUT.csv NAME=STACK.vdb [NAME=STACK.vdb ...] [--quick]
+// Usage: bench_look OUT.csv NAME=STACK.vdb[:TF[:AZIMUTH]] [NAME=...] [--quick]
+// TF is the transfer function for that stack (a preset name or a file, as exshade-render's --tf
+// takes; default auto), AZIMUTH the default camera's orbit angle in degrees (exshade-render's
+// --azimuth; default 0); with either, the stack's path must hold no ':'.
 // (scripts/look.sh prepares the stacks and runs it; docs/LOOK.md reads the CSV.)
 #include "common/error.h"
+#include "common/parse.h"
 #include "image/image_io.h"
 #include "image/look.h"
 #include "render/renderer.h"
@@ -78,29 +82,42 @@ int main(int argc, char** argv)
 {
     try {
         openvdb::initialize();
-        if (argc < 3) throw UsageError("usage: bench_look OUT.csv NAME=STACK.vdb ... [--quick]");
+        if (argc < 3) throw UsageError("usage: bench_look OUT.csv NAME=STACK.vdb[:TF[:AZIMUTH]] ... [--quick]");
         bool quick = false;
-        std::vector<std::pair<std::string, std::string>> inputs;
+        struct Input { std::string name, path, tf; double azimuth; };
+        std::vector<Input> inputs;
         for (int i = 2; i < argc; ++i) {
             const std::string a = argv[i];
             if (a == "--quick") { quick = true; continue; }
             const auto eq = a.find('=');
-            if (eq == std::string::npos) throw UsageError("inputs are NAME=STACK.vdb, not '" + a + "'");
-            inputs.emplace_back(a.substr(0, eq), a.substr(eq + 1));
+            if (eq == std::string::npos) throw UsageError("inputs are NAME=STACK.vdb[:TF[:AZIMUTH]], not '" + a + "'");
+            std::vector<std::string> parts;
+            for (size_t from = eq + 1;;) {
+                const auto colon = a.find(':', from);
+                parts.push_back(a.substr(from, colon == std::string::npos ? std::string::npos : colon - from));
+                if (colon == std::string::npos) break;
+                from = colon + 1;
+            }
+            if (parts.size() > 3) throw UsageError("more than NAME=STACK.vdb:TF:AZIMUTH in '" + a + "'");
+            Input in{a.substr(0, eq), parts[0], parts.size() > 1 ? parts[1] : "auto",
+                     parts.size() > 2 ? parseDouble("azimuth", parts[2], -3600, 3600) : 0.0};
+            if (in.tf.empty()) throw UsageError("an empty transfer function after ':' in '" + a + "'");
+            inputs.push_back(in);
         }
         std::ofstream csv(argv[1]);
         csv << "volume,model,setting,form,detail,grain,spread,form_vs_lit,detail_vs_lit,grain_vs_detail,spread_vs_lit,seconds\n";
         const auto all = settings(quick);
-        for (const auto& [name, path] : inputs) {
+        for (const auto& [name, path, tfName, azimuth] : inputs) {
             const auto shared = std::make_shared<const stack::Stack>(stack::readStack(path));
             const auto& st = *shared;
             const auto tf = render::TransferFunction::fromArgument(
-                "auto", render::ValueFrame::of(st.info.thresholdLo, st.info.p99, st.info.valueMin, st.info.valueMax));
+                tfName, render::ValueFrame::of(st.info.thresholdLo, st.info.p99, st.info.valueMin, st.info.valueMax));
             render::RenderOptions ro;
             render::Scene plain(shared, tf, [] { render::RenderOptions o; o.model = shading::Model::Lit; return o; }());
             ro.model = shading::Model::Exaggerated;
             render::Scene exag(shared, tf, ro);
-            const render::CameraOptions co;
+            render::CameraOptions co;
+            co.azimuth = azimuth;
             const render::Camera cam = render::cameraFor(exag, co);
             auto run = [&](render::Scene& sc, const render::RenderOptions& o, double& sec) {
                 render::RenderStats rs;
@@ -122,7 +139,8 @@ int main(int argc, char** argv)
                 std::printf("%-12s toon a=%g: form %.2fx lit, detail %.2fx lit, spread %.2fx lit\n", name.c_str(), a,
                             s.form / lit.form, s.detail / lit.detail, s.spread / lit.spread);
             }
-            std::printf("%-12s lit form %.3f detail %.4f grain %.4f\n", name.c_str(), lit.form, lit.detail, lit.grain);
+            std::printf("%-12s lit form %.3f detail %.4f grain %.4f spread %.4f (tf %s, azimuth %g)\n", name.c_str(), lit.form,
+                        lit.detail, lit.grain, lit.spread, tf.name().c_str(), azimuth);
             for (const auto& s : all) {
                 render::RenderOptions eo = ro;
                 eo.shade.exaggeration = s.a;
