@@ -122,7 +122,8 @@ for v in ch2bet ch2better ch2-head inia19 unc-head itk-t1 ct-head; do
   render $v real-$v-toon.png --shading toon
   render $v real-$v-exaggerated.png
   mosaic real-$v.png 3 real-$v-lit.png real-$v-toon.png real-$v-exaggerated.png
-  figure real-$v.png "$v: lit, toon (a = 4) and exaggerated (defaults)"
+  note=""; [[ $v == ct-head ]] && note="; auto picks the ct-bone transfer function for Hounsfield units"
+  figure real-$v.png "$v: lit, toon (a = 4) and exaggerated (defaults$note)"
 done
 # the CT from the front left, where its headrest hides less of the skull, and with ct-soft
 render ct-head real-ct-head-oblique-lit.png --shading lit --azimuth -45
