@@ -1,9 +1,8 @@
 #!/usr/bin/python3
 """exshade-render benchmark: frame time per shading model at 512x512, step 0.5 voxel, on the 64^3
 sphere, the UNC head and Colin27; load time apart; samples per second per core; skipping on
-against off; 1 against 2 threads; and two peers on the same volume, resolution, camera and sample
-distance in the same run: vdb_render (OpenVDB's renderer) and VTK's
-vtkFixedPointVolumeRayCastMapper with shading on. Prints a markdown report on stdout."""
+against off; 1 against 2 threads. The peers are measured by bench_peers.py. Prints a markdown
+report on stdout."""
 import os, re, shutil, sys
 sys.path.insert(0, os.path.dirname(__file__))
 from common import *
@@ -92,39 +91,7 @@ def main():
     st = results[vols[2][0]][0]
     one, two = frames(st, [["--threads", "1"], ["--threads", "2"]])
     print("| 1 thread s | 2 threads s | speed-up |\n|---|---|---|\n| %.4f | %.4f | %.2fx |" % (one["render"], two["render"], one["render"] / two["render"]))
-
-    print("\n## Peers: the same volume, resolution, camera and sample distance\n")
-    print("vdb_render renders the stack's density windowed to [0, 1] over the same visible range (its own "
-          "single-scattering shading with shadow rays, `-step 0.5`); VTK renders the source file with "
-          "shading on, sample distance 0.5 voxel, the same opacity ramp, off screen under Xvfb. Frame times "
-          "exclude loading.\n")
-    print("| volume | exshade exaggerated s | VTK shaded s | vdb_render s | VTK / exshade | vdb_render / exshade |")
-    print("|---|---|---|---|---|---|")
-    have_vtk = shutil.which("xvfb-run") is not None
-    for name, inp, extra, src in vols[1:]:
-        st, r = results[name]
-        e = r["exaggerated"]
-        eye, look, up, fov = e["camera"]
-        lo = float(number(r"exshade_threshold_lo: ([\d.eE+-]+)", run(["vdb_print", "-m", st])))
-        hi = float(number(r"exshade_visible_p99: ([\d.eE+-]+)", run(["vdb_print", "-m", st])))
-        # vdb_render on the windowed density
-        wst = stack(name.split()[0].lower() + "-window", inp, extra + ["--window", "%g,%g" % (lo, hi), "--levels", "1"])
-        vt = []
-        for _ in range(REPEATS):
-            t = run(["vdb_render", wst, os.path.join(WORK, "vdb_render.png"), "-res", "512x512", "-step", "0.5",
-                     "-translate", eye, "-lookat", look, "-up", up, "-fov", fov, "-name", "density", "-v"])
-            vt.append(float(re.findall(r"completed in ([\d.]+) sec", t)[-1]))
-        vdb = median(vt)
-        vtk_s = float("nan")
-        if have_vtk:
-            cmd = ["xvfb-run", "-a", "/usr/bin/python3", os.path.join(os.path.dirname(__file__), "vtk_peer.py"), src,
-                   "--res", "512,512", "--step", "0.5", "--lo=" + str(lo), "--hi=" + str(hi), "--eye=" + eye, "--lookat=" + look,
-                   "--up=" + up, "--fov=" + fov, "--frames", str(REPEATS), "--png", os.path.join(WORK, "vtk-%s.png" % name.split()[0].lower())]
-            if src == UNC:
-                cmd += ["--raw", "128,128,84,62,2"]
-            vtk_s = number(r"frame_seconds=([\d.]+)", run(cmd))
-        print("| %s | %.4f | %.4f | %.4f | %.2fx | %.2fx |" % (name, e["render"], vtk_s, vdb, vtk_s / e["render"], vdb / e["render"]))
-
+    print("\nThe peers (VTK, vdb_render), each on its own ground: `tests/bench/bench_peers.py`, docs/bench/peers.md.")
 
 if __name__ == "__main__":
     main()
