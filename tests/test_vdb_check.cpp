@@ -415,3 +415,38 @@ TEST(DenseHeaders, AnAnalyzeHeaderClaimingMoreVoxelsThanItsFileHoldsIsRefused)
     EXPECT_NE(msg.find(dir + "/b.nii"), std::string::npos) << msg;
     EXPECT_NE(msg.find("truncated"), std::string::npos) << msg;
 }
+
+TEST(VdbCheck, ReadingSomeGridsChecksThemAndEveryGridWhenNamesCouldMislead)
+{
+    // readVdbGrids checks only the grids it reads; a grid it does not read may be corrupt. But
+    // when two grids share a name (or one is an instance), OpenVDB's own name lookup could pick
+    // another descriptor than the one checked, so then every grid is checked.
+    const std::string dir = tst::tempDir("vdbsubset");
+    auto density = openvdb::FloatGrid::create(0.0f);
+    density->setName("density");
+    density->tree().setValue(openvdb::Coord(1, 2, 3), 0.5f);
+    auto planted = [&](const std::string& secondName) {
+        auto g = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+        g->setName(secondName);
+        auto a = g->getAccessor();
+        for (int i = 0; i < 8; ++i)
+            for (int j = 0; j < 8; ++j)
+                for (int k = 0; k < 8; ++k) a.setValueOn(openvdb::Coord(i, j, k), openvdb::Vec3s(float(i), float(j * k), 0.5f));
+        const std::string p = dir + "/" + secondName + ".vdb";
+        io::writeVdbAtomically(p, openvdb::GridCPtrVec{density, g}, openvdb::MetaMap());
+        std::string bytes = slurp(p);
+        const size_t at = lastChunkSizeField(bytes); // the second grid's leaf values: the file's last chunk
+        int64_t n;
+        std::memcpy(&n, &bytes[at], 8);
+        spit(p, with(bytes, at, n * 1000));
+        return p;
+    };
+    const std::string apart = planted("normal");
+    EXPECT_EQ(io::readVdbGrids(apart, {"density"}).size(), 1u) << "the corrupt grid is neither checked nor read";
+    auto msg = expectFileError([&] { io::readVdbGrids(apart, {"density", "normal"}); });
+    EXPECT_NE(msg.find("grid 'normal'"), std::string::npos) << msg;
+    expectFileError([&] { io::checkVdbFile(apart); });
+    const std::string twin = planted("density"); // two grids called density
+    msg = expectFileError([&] { io::readVdbGrids(twin, {"density"}); });
+    EXPECT_NE(msg.find(twin), std::string::npos) << msg;
+}

@@ -20,7 +20,9 @@ int runTool(const char* name, const std::function<int()>& body);
 /// kernel gives them on request only ("madvise" mode) and the variable does not set hugetlb
 /// already. A tool that allocates hundreds of MB of small tree nodes spends most of its load
 /// and scene build in page faults otherwise (docs/BENCHMARKS.md). Returns normally when it does
-/// not apply or the exec fails; EXSHADE_HUGE_PAGES=0 turns it off.
+/// not apply or the exec fails; EXSHADE_HUGE_PAGES=0 turns it off. The re-executed process
+/// carries EXSHADE_REEXECUTED=1, so it never re-executes again; secure (setuid) processes and
+/// runs under valgrind are left alone.
 void preferHugePages(char** argv);
 void requireDirectoryFor(const std::string& outputPath);
 /// Ends a tool whose every output is written and closed: flushes stdout and stderr and leaves

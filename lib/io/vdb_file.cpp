@@ -11,6 +11,7 @@
 #include <openvdb/math/Maps.h>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <exception>
 #include <bitset>
 #include <cerrno>
@@ -21,6 +22,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <unistd.h>
@@ -83,7 +85,7 @@ public:
         while (n > 0) {
             if (mPos < mWinPos || mPos >= mWinPos + mWinLen) fill(what);
             const uint64_t k = std::min<uint64_t>(n, mWinPos + mWinLen - mPos);
-            std::memcpy(dst, mWindow.data() + (mPos - mWinPos), k);
+            std::memcpy(dst, mWindow.get() + (mPos - mWinPos), k);
             dst += k;
             n -= k;
             mPos += k;
@@ -120,14 +122,16 @@ private:
             throw FileError(mPath, os.str());
         }
     }
-    /// The window from mPos on; a file that shrank since it was opened reads short: an error.
+    /// The window from mPos on, up to the nearer end (file or grid); a file that shrank since
+    /// it was opened reads short: an error.
     void fill(const char* what)
     {
-        mWindow.resize(kWindow);
-        const uint64_t want = std::min<uint64_t>(kWindow, mSize - mPos);
+        const uint64_t want = std::min<uint64_t>(kWindow, mEnd > mPos ? mEnd - mPos : 0);
+        if (want == 0) fail(std::string("cannot read ") + what + " past the end");
+        if (!mWindow) mWindow.reset(new char[kWindow]);
         uint64_t got = 0;
         while (got < want) {
-            const ssize_t k = ::pread(mFd, mWindow.data() + got, size_t(want - got), off_t(mPos + got));
+            const ssize_t k = ::pread(mFd, mWindow.get() + got, size_t(want - got), off_t(mPos + got));
             if (k < 0 && errno == EINTR) continue;
             if (k <= 0) fail(std::string("cannot read ") + what);
             got += uint64_t(k);
@@ -137,7 +141,7 @@ private:
     }
     std::string mPath;
     int mFd = -1;
-    std::vector<char> mWindow;
+    std::unique_ptr<char[]> mWindow;
     uint64_t mWinPos = 0, mWinLen = 0;
     uint64_t mSize = 0, mEnd = 0, mPos = 0;
     std::string mContext;
@@ -508,7 +512,7 @@ std::vector<Descriptor> checkHeader(Reader& r, VdbSummary& summary)
         if (!unique.insert(d.uniqueName).second) r.fail(grid + " repeats another grid's name");
         if (!d.parent.empty()) {
             const auto parent = std::find_if(descs.begin(), descs.end(), [&](const Descriptor& e) { return e.uniqueName == d.parent; });
-            if (parent == descs.end() || parent->type != d.type || parent->half != d.half)
+            if (parent == descs.end() || !parent->parent.empty() || parent->type != d.type || parent->half != d.half)
                 r.fail(grid + " is an instance of '" + d.parent.substr(0, 64) + "', which is not an earlier grid of the same type");
         }
         r.seek(uint64_t(d.endPos));
@@ -564,12 +568,16 @@ void checkGrids(const std::string& path, const std::vector<Descriptor>& descs, c
                 VdbSummary& summary)
 {
     std::vector<std::exception_ptr> errors(which.size());
+    std::atomic<size_t> firstFailure{which.size()}; // grids after it need not be checked
     tbb::parallel_for(size_t(0), which.size(), [&](size_t i) {
+        if (i > firstFailure.load()) return;
         try {
             Reader r(path);
             checkGrid(r, descs[which[i]], summary.grids[which[i]]);
         } catch (...) {
             errors[i] = std::current_exception();
+            size_t f = firstFailure.load();
+            while (i < f && !firstFailure.compare_exchange_weak(f, i)) {}
         }
     }, tbb::simple_partitioner());
     for (const auto& e : errors)
@@ -596,23 +604,33 @@ void checkMemory(const std::string& path, VdbSummary& summary)
                                   mib(limit) + " limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB)");
 }
 
-/// The indices of `names` among the descriptors, with the parents of instances added.
+/// The indices of `names` among the descriptors, and the indices to check. A subset is checked
+/// only when OpenVDB's own name lookup (io::File::findDescriptor: a multimap on the name without
+/// its suffix, "name[N]" syntax, an instance's parent looked up the same way) cannot pick another
+/// descriptor than the one found here: when no two grids share a name, none is an instance and
+/// no name carries brackets. Any other file has every grid checked, as checkVdbFile does.
 std::vector<size_t> gridIndices(const std::string& path, const std::vector<Descriptor>& descs, const std::vector<std::string>& names,
                                 std::vector<size_t>& byName)
 {
-    std::set<size_t> set;
     byName.clear();
+    bool plain = true;
+    std::set<std::string> seen;
+    for (const auto& d : descs)
+        if (!d.parent.empty() || d.name.find('[') != std::string::npos || !seen.insert(d.name).second) plain = false;
     for (const auto& n : names) {
+        if (n.find('[') != std::string::npos || n.find('\x1e') != std::string::npos) plain = false;
         size_t i = 0;
-        while (i < descs.size() && descs[i].name != n && descs[i].uniqueName != n) ++i;
+        while (i < descs.size() && descs[i].name != n) ++i;
         if (i == descs.size()) throw FileError(path, "grid '" + n + "' is missing");
         byName.push_back(i);
-        set.insert(i);
-        if (!descs[i].parent.empty())
-            for (size_t j = 0; j < descs.size(); ++j)
-                if (descs[j].uniqueName == descs[i].parent) set.insert(j);
     }
-    return {set.begin(), set.end()};
+    if (plain) {
+        std::set<size_t> set(byName.begin(), byName.end());
+        return {set.begin(), set.end()};
+    }
+    std::vector<size_t> all(descs.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    return all;
 }
 
 } // namespace
@@ -681,15 +699,27 @@ openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::vector<std:
     }
     std::vector<size_t> byName;
     const std::vector<size_t> which = gridIndices(path, descs, names, byName);
-    checkGrids(path, descs, which, summary); // only the grids read, and their parents
-    checkMemory(path, summary);
+    checkGrids(path, descs, which, summary); // only the grids read (every grid when names could mislead)
+    // the memory of what is read: each name's tree once per name, an instance's its parent's
+    // (each io::File reads the parent's whole tree again), the largest grid of the parent's name
+    VdbSummary reading;
+    for (size_t i : byName) {
+        VdbGridSummary g = summary.grids[i];
+        if (!descs[i].parent.empty()) {
+            const std::string parent = descs[i].parent.substr(0, descs[i].parent.find('\x1e'));
+            for (size_t j = 0; j < descs.size(); ++j)
+                if (descs[j].name == parent) g.memoryBytes = std::max(g.memoryBytes, summary.grids[j].memoryBytes);
+        }
+        reading.grids.push_back(g);
+    }
+    checkMemory(path, reading);
     openvdb::GridPtrVec grids(names.size());
     std::vector<std::string> errors(names.size());
     tbb::parallel_for(size_t(0), names.size(), [&](size_t i) {
         try {
             openvdb::io::File file(path);
             file.open(/*delayLoad=*/false);
-            grids[i] = file.readGrid(descs[byName[i]].uniqueName);
+            grids[i] = file.readGrid(names[i]); // OpenVDB's lookup, which gridIndices allows for
             file.close();
         } catch (const std::exception& e) {
             errors[i] = std::string("cannot read grid '") + names[i] + "' as OpenVDB: " + e.what();
