@@ -35,6 +35,8 @@ constexpr int64_t kMagic = 0x56444220;
 constexpr uint32_t kMinVersion = openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION; // 222
 constexpr uint32_t kMaxString = 1u << 20;          // names, type names: 1 MiB is generous
 constexpr int32_t kMaxCoord = 1 << 29;             // |index coordinate|: box sizes stay below 2^31
+constexpr uint64_t kWindow = 1 << 20;        // a grid reader reads this much at a time
+constexpr uint64_t kHeaderWindow = 64 << 10;  // the header reader (a few hundred bytes between seeks)
 constexpr uint32_t kCompressZip = 0x1, kCompressActiveMask = 0x2, kCompressBlosc = 0x4;
 
 std::string mib(uint64_t bytes)
@@ -51,7 +53,9 @@ std::string mib(uint64_t bytes)
 /// field (std::ifstream's seekg drops its buffer at every skip).
 class Reader {
 public:
-    explicit Reader(const std::string& path) : mPath(path)
+    /// `window`: bytes read at a time (the header's reader reads a few hundred bytes between
+    /// seeks, a grid's reader walks megabytes).
+    explicit Reader(const std::string& path, uint64_t window = kWindow) : mPath(path), mWindowSize(window)
     {
         mFd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
         if (mFd < 0) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
@@ -111,7 +115,6 @@ public:
     void context(const std::string& c) { mContext = c; }
 
 private:
-    static constexpr uint64_t kWindow = 1 << 20;
     void need(uint64_t n, const char* what)
     {
         if (n > mEnd - mPos) {
@@ -126,9 +129,9 @@ private:
     /// it was opened reads short: an error.
     void fill(const char* what)
     {
-        const uint64_t want = std::min<uint64_t>(kWindow, mEnd > mPos ? mEnd - mPos : 0);
+        const uint64_t want = std::min<uint64_t>(mWindowSize, mEnd > mPos ? mEnd - mPos : 0);
         if (want == 0) fail(std::string("cannot read ") + what + " past the end");
-        if (!mWindow) mWindow.reset(new char[kWindow]);
+        if (!mWindow) mWindow.reset(new char[mWindowSize]);
         uint64_t got = 0;
         while (got < want) {
             const ssize_t k = ::pread(mFd, mWindow.get() + got, size_t(want - got), off_t(mPos + got));
@@ -141,6 +144,7 @@ private:
     }
     std::string mPath;
     int mFd = -1;
+    uint64_t mWindowSize;
     std::unique_ptr<char[]> mWindow;
     uint64_t mWinPos = 0, mWinLen = 0;
     uint64_t mSize = 0, mEnd = 0, mPos = 0;
@@ -652,7 +656,7 @@ VdbSummary checkVdbFile(const std::string& path)
     VdbSummary summary;
     std::vector<Descriptor> descs;
     {
-        Reader r(path);
+        Reader r(path, kHeaderWindow);
         descs = checkHeader(r, summary);
     }
     std::vector<size_t> all(descs.size());
@@ -671,7 +675,7 @@ VdbContents readChecked(const std::string& path, bool grids)
     if (grids) {
         c.summary = checkVdbFile(path);
     } else {
-        Reader r(path);
+        Reader r(path, kHeaderWindow);
         checkHeader(r, c.summary); // io::File::open reads no further
     }
     try {
@@ -694,7 +698,7 @@ openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::vector<std:
     VdbSummary summary;
     std::vector<Descriptor> descs;
     {
-        Reader r(path);
+        Reader r(path, kHeaderWindow);
         descs = checkHeader(r, summary);
     }
     std::vector<size_t> byName;

@@ -46,16 +46,6 @@ inline void fetchCell(AccT& acc, const openvdb::Coord& ijk, ValueT c[8])
     for (int k = 0; k < 8; ++k) c[k] = acc.getValue(ijk.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
 }
 
-/// The 8 voxels of the cell at floor(x, y, z) (see fetchCell above), and the sample's fractional
-/// position (u, v, w) in it.
-template<typename AccT, typename ValueT>
-inline openvdb::Vec3f fetchCell(AccT& acc, float x, float y, float z, ValueT c[8])
-{
-    const openvdb::Coord ijk = cellOf(x, y, z);
-    fetchCell(acc, ijk, c);
-    return {x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2])};
-}
-
 /// Trilinear reconstruction; consecutive samples in the same cell reuse its 8 values (a ray at
 /// step 0.5 voxel takes one to two samples in each cell it crosses).
 template<typename GridT>
