@@ -106,6 +106,31 @@ TEST(RenderCli, AMalformedTransferFunctionFails)
     expectFailure(stackFile() + " --tf no-such-preset", dir() + "/tf3.exr", "no-such-preset");
 }
 
+TEST(RenderCli, ATransferFunctionWithValuesOfTheWrongJsonTypeIsOneFileError)
+{
+    // each value of the wrong JSON type (fuzz_tf_json, finding 16: "space" an array made the JSON
+    // library throw its own type error) is refused with the file named, exit 1, no image
+    const std::pair<const char*, const char*> cases[] = {
+        {"{\"space\": [[-5.2, 0.1, 0.1, 0.1, 0]], \"points\": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}", "\"space\""},
+        {"{\"space\": 3, \"points\": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}", "\"space\""},
+        {"{\"points\": {\"x\": 1}}", "points"},
+        {"{\"points\": [[0, 1, \"1\", 1, 0], [1, 1, 1, 1, 1]]}", "number"},
+        {"[{\"RGBPoints\": \"0 0 0 0\"}]", "RGBPoints"},
+        {"[{\"RGBPoints\": [0, 0, 0, 1, 1, 1, 0, 0], \"Points\": [0, null, 0.5, 0]}]", "number"},
+    };
+    int i = 0;
+    for (const auto& [text, what] : cases) {
+        const std::string tf = dir() + "/type" + std::to_string(i) + ".json";
+        std::ofstream(tf) << text;
+        SCOPED_TRACE(text);
+        const std::string out = dir() + "/type" + std::to_string(i++) + ".exr";
+        expectFailure(stackFile() + " --tf " + tf, out, what);
+        std::string log;
+        tst::run(tst::bin("exshade-render") + " " + stackFile() + " --tf " + tf + " -o " + out, &log);
+        EXPECT_NE(log.find(tf), std::string::npos) << log;
+    }
+}
+
 TEST(RenderCli, ATransferFunctionFileWorksInBothFormats)
 {
     const std::string own = dir() + "/own.json", pv = dir() + "/pv.json";

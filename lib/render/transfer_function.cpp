@@ -149,7 +149,9 @@ TransferFunction TransferFunction::fromFile(const std::string& path, const Value
                                float(number(rgb[i + 3], "b")), float(a)});
             }
         } else if (j.is_object()) {
-            const std::string space = j.value("space", "value");
+            if (j.contains("space") && !j["space"].is_string())
+                throw FileError(path, "\"space\" must be the string \"value\" or \"normalized\"");
+            const std::string space = j.contains("space") ? j["space"].get<std::string>() : "value";
             if (space != "value" && space != "normalized")
                 throw FileError(path, "\"space\" must be \"value\" or \"normalized\", not \"" + space + "\"");
             if (!j.contains("points") || !j["points"].is_array() || j["points"].size() < 1)
@@ -167,6 +169,11 @@ TransferFunction TransferFunction::fromFile(const std::string& path, const Value
         return TransferFunction(std::move(pts), path);
     } catch (const UsageError& e) {
         throw FileError(path, e.what());
+    } catch (const nlohmann::json::exception& e) {
+        // every shape is checked above; this only keeps a missed one a clean, named refusal
+        std::string what = e.what();
+        const auto pos = what.find("] ");
+        throw FileError(path, "unexpected JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
     }
 }
 
