@@ -25,14 +25,17 @@ struct NormalPack {
 /// Packs levels[0 .. count) (count <= levels.size(), >= 1).
 NormalPack buildNormalPack(const std::vector<openvdb::Vec3SGrid::Ptr>& levels, int count);
 
-/// Trilinear reconstruction of every level of a NormalPack at index-space p. out[i] receives
-/// level i (not normalized); corners without a record contribute zero.
+/// Trilinear reconstruction of the first L levels of a NormalPack at index-space p (L a
+/// compile-time count, so the loops unroll; L <= pack.levels). out[i] receives level i (not
+/// normalized); corners without a record contribute zero.
 class PackedTrilinear {
 public:
     explicit PackedTrilinear(const NormalPack& pack) : mPack(pack), mAcc(pack.index->tree()) {}
 
-    void operator()(float x, float y, float z, openvdb::Vec3s* out)
+    template<int L>
+    void levels(float x, float y, float z, openvdb::Vec3s* out)
     {
+        static_assert(L >= 1 && L <= 8, "1 to 8 levels");
         const openvdb::Coord ijk = cellOf(x, y, z);
         if (ijk != mCell) { // consecutive samples in one cell reuse its 8 indices
             fetchCell(mAcc, ijk, mIdx);
@@ -40,14 +43,16 @@ public:
         }
         const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         const float wx[2] = {1.0f - u, u}, wy[2] = {1.0f - v, v}, wz[2] = {1.0f - w, w};
-        const int L = mPack.levels;
-        for (int l = 0; l < L; ++l) out[l] = openvdb::Vec3s(0.0f);
+        const size_t stride = size_t(mPack.levels);
+        float acc[L][3] = {};
         for (int k = 0; k < 8; ++k) {
             if (mIdx[k] < 0) continue;
             const float wt = wx[(k >> 2) & 1] * wy[(k >> 1) & 1] * wz[k & 1];
-            const openvdb::Vec3s* r = mPack.records.get() + size_t(mIdx[k]) * L;
-            for (int l = 0; l < L; ++l) out[l] += wt * r[l];
+            const float* r = &mPack.records[size_t(mIdx[k]) * stride][0];
+            for (int l = 0; l < L; ++l)
+                for (int c = 0; c < 3; ++c) acc[l][c] += wt * r[3 * l + c];
         }
+        for (int l = 0; l < L; ++l) out[l] = openvdb::Vec3s(acc[l][0], acc[l][1], acc[l][2]);
     }
 
 private:

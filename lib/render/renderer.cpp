@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 #include <cmath>
 #include <optional>
+#include <utility>
 
 namespace exshade::render {
 
@@ -97,6 +98,18 @@ void marchSkip(const FrameContext& f, const Camera& camera, Image& img, tbb::enu
     else marchAll<S, false, Layers>(f, camera, img, stats, bar, tilesX, tilesY, tile);
 }
 
+/// Exaggerated shading with the frame's level count as a template argument (1 to kMaxLevels).
+template<int... I>
+void marchLevels(const FrameContext& f, const Camera& camera, Image& img, tbb::enumerable_thread_specific<TileStats>& stats,
+                 Progress& bar, int tilesX, int tilesY, int tile, std::integer_sequence<int, I...>)
+{
+    const bool done = ((f.params.levels == I + 1 &&
+                        (f.options.termLayers ? marchSkip<ShadeExaggerated<I + 1>, true>(f, camera, img, stats, bar, tilesX, tilesY, tile)
+                                              : marchSkip<ShadeExaggerated<I + 1>, false>(f, camera, img, stats, bar, tilesX, tilesY, tile),
+                         true)) || ...);
+    if (!done) throw Error("internal: exaggerated shading with " + std::to_string(f.params.levels) + " levels");
+}
+
 } // namespace
 
 Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, RenderStats* stats)
@@ -140,8 +153,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     case shading::Model::Lit: marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Toon: marchSkip<ShadeOneLevel<true>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Exaggerated:
-        if (o.termLayers) marchSkip<ShadeExaggerated, true>(f, camera, img, tstats, bar, tx, ty, kTile);
-        else marchSkip<ShadeExaggerated, false>(f, camera, img, tstats, bar, tx, ty, kTile);
+        marchLevels(f, camera, img, tstats, bar, tx, ty, kTile, std::make_integer_sequence<int, shading::kMaxLevels>());
         break;
     }
     bar.finish();

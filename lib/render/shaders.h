@@ -13,6 +13,7 @@
 #include <openvdb/openvdb.h>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace exshade::render::detail {
 
@@ -63,7 +64,10 @@ struct ShadeOneLevel {
     }
 };
 
+/// Exaggerated shading of L levels (a compile-time count: the per-level loops unroll).
+template<int L>
 struct ShadeExaggerated {
+    static_assert(L >= 1 && L <= shading::kMaxLevels, "1 to 8 levels");
     static constexpr bool kNormals = true;
     PackedTrilinear packed;
     shading::Params params;
@@ -75,24 +79,26 @@ struct ShadeExaggerated {
     explicit ShadeExaggerated(const FrameContext& f)
         : packed(f.scene.normals()), params(f.params), light(f.light), focus(bool(f.options.focus))
     {
+        if (params.levels != L) throw std::logic_error("ShadeExaggerated: level count mismatch");
         offset = shading::exaggeratedCoefficients(params, 1.0f, coef);
         if (focus) {
             focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
             invTwoR2 = 1.0 / (2.0 * f.options.focusRadius * f.options.focusRadius);
         }
     }
-    int termCount() const { return params.levels; }
+    int termCount() const { return L; }
     void beginRay(const Vec3d& o, const Vec3d& d) { origin = o; dir = d; }
     float operator()(float x, float y, float z, double t, glm::vec3& n0, float* terms)
     {
-        Vec3s g[shading::kMaxLevels];
-        glm::vec3 n[shading::kMaxLevels];
-        n[0] = glm::vec3(0.0f);
-        packed(x, y, z, g);
-        const int L = params.levels;
+        Vec3s g[L];
+        glm::vec3 n[L];
+        packed.levels<L>(x, y, z, g);
         for (int i = 0; i < L; ++i) n[i] = shadingNormal(g[i]);
         n0 = n[0];
-        shading::exaggeratedTerms(n, light, params, terms);
+        const float a = params.exaggeration;
+        const bool normalizeLight = params.normalizeLight;
+        for (int i = 0; i + 1 < L; ++i) terms[i] = shading::scaleTerm(n[i], n[i + 1], light, a, normalizeLight);
+        terms[L - 1] = shading::baseTerm(n[L - 1], light, params);
         if (focus) { // the point of interest's falloff, folded into the scale terms (so layers hold it)
             const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
             for (int i = 0; i + 1 < L; ++i) terms[i] *= f;
