@@ -33,7 +33,7 @@ public:
     explicit PackedTrilinear(const NormalPack& pack) : mPack(pack), mAcc(pack.index->tree()) {}
 
     template<int L>
-    void levels(float x, float y, float z, openvdb::Vec3s* out)
+    EXSHADE_ALWAYS_INLINE void levels(float x, float y, float z, openvdb::Vec3s* out)
     {
         static_assert(L >= 1 && L <= 8, "1 to 8 levels");
         const openvdb::Coord ijk = cellOf(x, y, z);

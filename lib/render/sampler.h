@@ -8,6 +8,14 @@
 #include <cstdint>
 #include <vector>
 
+#if defined(__GNUC__)
+#define EXSHADE_ALWAYS_INLINE inline __attribute__((always_inline))
+#define EXSHADE_NOINLINE __attribute__((noinline))
+#else
+#define EXSHADE_ALWAYS_INLINE inline
+#define EXSHADE_NOINLINE
+#endif
+
 namespace exshade::render {
 
 /// floor() to int without a libm call (valid for |x| < 2^31).
@@ -56,7 +64,7 @@ public:
 
     explicit Trilinear(const GridT& grid) : mAcc(grid.tree()) {}
 
-    ValueT operator()(float x, float y, float z)
+    EXSHADE_ALWAYS_INLINE ValueT operator()(float x, float y, float z)
     {
         const openvdb::Coord ijk = cellOf(x, y, z);
         if (ijk != mCell) {

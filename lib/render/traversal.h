@@ -32,23 +32,23 @@ public:
     }
 
     /// The next lattice index whose cell is active, and its index-space point; false past k1.
-    bool next(int64_t& k, openvdb::Vec3d& p)
+    /// Inline: a sample in the current leaf costs a few instructions; leaving the leaf (a probe,
+    /// perhaps a jump) is out of line.
+    EXSHADE_ALWAYS_INLINE bool next(int64_t& k, openvdb::Vec3d& p)
     {
-        for (; mK <= mK1; ++mK) {
+        while (mK <= mK1) {
             const openvdb::Vec3d q = mO + (double(mK) * mDt) * mD;
             const openvdb::Coord ijk(fastFloor(q[0]), fastFloor(q[1]), fastFloor(q[2]));
-            if (!mLeaf || (ijk & ~7) != mLeafOrigin) {
-                mLeaf = mAcc.probeConstLeaf(ijk);
-                if (!mLeaf) { // a missing node (the tree holds no active tiles): jump across it
-                    jumpAcross(ijk);
-                    continue;
+            if (mLeaf && (ijk & ~7) == mLeafOrigin) {
+                if (mLeaf->isValueOn(ijk)) {
+                    k = mK++;
+                    p = q;
+                    return true;
                 }
-                mLeafOrigin = mLeaf->origin();
+                ++mK; // an empty cell: the next sample
+                continue;
             }
-            if (!mLeaf->isValueOn(ijk)) continue; // an empty cell: the next sample
-            k = mK++;
-            p = q;
-            return true;
+            enterLeaf(ijk);
         }
         return false;
     }
@@ -56,6 +56,19 @@ public:
     uint64_t jumps() const { return mJumps; }
 
 private:
+    /// The sample at mK left the current leaf: probe the tree at its cell; in a missing node,
+    /// jump across it (mK moves past the node's last lattice point), else make its leaf current.
+    EXSHADE_NOINLINE void enterLeaf(const openvdb::Coord& ijk)
+    {
+        mLeaf = mAcc.probeConstLeaf(ijk);
+        if (mLeaf) {
+            mLeafOrigin = mLeaf->origin();
+            return;
+        }
+        jumpAcross(ijk); // a missing node (the tree holds no active tiles)
+        ++mK;
+    }
+
     void jumpAcross(const openvdb::Coord& ijk)
     {
         static constexpr int kDims[5] = {4096, 4096, 128, 8, 1}; // by getValueDepth + 1
