@@ -1,9 +1,11 @@
 // The marcher's concepts, each against a brute-force reference on synthetic data:
 // the occupancy tree (render/occupancy.h), the lattice walk over it (render/traversal.h) and the
-// normal pack (render/normal_pack.h).
+// normal pack (render/normal_pack.h) and the density bricks (render/density_bricks.h).
+#include "render/density_bricks.h"
 #include "render/normal_pack.h"
 #include "render/occupancy.h"
 #include "render/transfer_function.h"
+#include "render/sampler.h"
 #include "render/traversal.h"
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
@@ -212,4 +214,53 @@ TEST(NormalPack, EveryRecordHoldsEachLevelsValueAtItsVoxel)
         EXPECT_EQ(seen.size(), pack.voxels);
         EXPECT_EQ(pack.index->tree().getValue(Coord(500, 500, 500)), -1);
     }
+}
+
+TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)
+{
+    const auto d = randomDensity(21);
+    const auto table = thresholdTable(0.3);
+    render::DensityBricks::Collector blocks(size_t(1) << 30);
+    const auto occ = render::buildOccupancy(*d, table, blocks.sink());
+    const render::DensityBricks collected = blocks.finish();
+    const render::DensityBricks gathered(*d, occ->tree(), size_t(1) << 30);
+    ASSERT_EQ(collected.count(), occ->tree().leafCount());
+    ASSERT_EQ(gathered.count(), occ->tree().leafCount());
+    EXPECT_GT(collected.count(), 50u);
+    render::Trilinear<FloatGrid> tree(*d);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    size_t samples = 0;
+    for (auto it = occ->tree().cbeginLeaf(); it; ++it) {
+        const Coord o = it->origin();
+        const float* b[2] = {collected.find(o), gathered.find(o)};
+        ASSERT_TRUE(b[0] && b[1]) << o;
+        // random points in every cell of the leaf, its faces (lx, ly or lz = 7) included
+        for (int n = 0; n < 64; ++n) {
+            const Coord c = o.offsetBy(n & 7, (n * 3 + 1) & 7, (n * 5 + 2) & 7);
+            const float x = float(c[0]) + u(rng), y = float(c[1]) + u(rng), z = float(c[2]) + u(rng);
+            const Coord cell = render::cellOf(x, y, z);
+            for (const float* brick : b) {
+                float v = NAN;
+                if (!render::DensityBricks::sample(brick, o, cell, x, y, z, v)) {
+                    EXPECT_NE(cell & ~7, o) << "a cell in the leaf is always in its brick";
+                    continue;
+                }
+                ASSERT_EQ(v, tree(x, y, z)) << cell;
+                ++samples;
+            }
+        }
+    }
+    EXPECT_GT(samples, collected.count() * 100);
+    // a cell outside the leaf is refused, not read past the block
+    float v = 0.0f;
+    const Coord o = occ->tree().cbeginLeaf()->origin();
+    EXPECT_FALSE(render::DensityBricks::sample(collected.find(o), o, o.offsetBy(8, 0, 0), 0, 0, 0, v));
+    EXPECT_FALSE(render::DensityBricks::sample(collected.find(o), o, o.offsetBy(0, -1, 0), 0, 0, 0, v));
+    EXPECT_EQ(collected.find(Coord(8000, 0, 0)), nullptr);
+    // over the byte limit no bricks are built: the marcher reads the tree
+    render::DensityBricks::Collector small(render::DensityBricks::kSize * sizeof(float) * 10);
+    render::buildOccupancy(*d, table, small.sink());
+    EXPECT_TRUE(small.finish().empty());
+    EXPECT_TRUE(render::DensityBricks(*d, occ->tree(), 1000).empty());
 }

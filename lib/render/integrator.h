@@ -38,7 +38,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     Trilinear<FloatGrid> dens(density);
     S shade(f);
     const int nterms = Layers ? shade.termCount() : 0;
-    LatticeWalk walk(scene.occupancy().tree());
+    LatticeWalk walk(scene.occupancy().tree(), &scene.bricks());
     float terms[shading::kMaxLevels];
     for (int ti = r.begin(); ti != r.end(); ++ti) {
         const int x0 = (ti % tilesX) * tile, y0 = (ti / tilesX) * tile;
@@ -78,7 +78,11 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                     }
                     const double t = double(k) * dt;
                     const float fx = float(p[0]), fy = float(p[1]), fz = float(p[2]);
-                    const float v = dens(fx, fy, fz);
+                    // with skipping, the walk's leaf has the sample's density block (bricks)
+                    float v;
+                    const float* brick = Skip ? walk.brick() : nullptr;
+                    if (!brick || !DensityBricks::sample(brick, walk.leafOrigin(), cellOf(fx, fy, fz), fx, fy, fz, v))
+                        v = dens(fx, fy, fz);
                     ++ts.samples;
                     const auto c = table(v);
                     if (c[3] <= 0.0f) continue;

@@ -1,4 +1,5 @@
 #include "render/occupancy.h"
+#include "render/block.h"
 #include "common/error.h"
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
@@ -9,34 +10,7 @@ namespace exshade::render {
 
 using namespace openvdb;
 
-namespace {
-
-/// The 9^3 voxels the 8^3 cells of the leaf at `origin` blend: the density's leaf there and its
-/// seven positive neighbours, read from their buffers; where a neighbour has no leaf, its whole
-/// 8^3 block holds one value (a tile's or the background), read once.
-void gatherBlock(const FloatGrid::ConstAccessor& acc, const Coord& origin, float (&v)[9][9][9])
-{
-    for (int n = 0; n < 8; ++n) {
-        const int dx = (n >> 2) & 1, dy = (n >> 1) & 1, dz = n & 1;
-        const Coord o = origin.offsetBy(8 * dx, 8 * dy, 8 * dz);
-        const int x0 = dx ? 8 : 0, x1 = dx ? 9 : 8, y0 = dy ? 8 : 0, y1 = dy ? 9 : 8, z0 = dz ? 8 : 0, z1 = dz ? 9 : 8;
-        if (const auto* leaf = acc.probeConstLeaf(o)) {
-            const float* d = leaf->buffer().data();
-            for (int x = x0; x < x1; ++x)
-                for (int y = y0; y < y1; ++y)
-                    for (int z = z0; z < z1; ++z) v[x][y][z] = d[((x - x0) << 6) | ((y - y0) << 3) | (z - z0)];
-        } else {
-            const float c = acc.getValue(o);
-            for (int x = x0; x < x1; ++x)
-                for (int y = y0; y < y1; ++y)
-                    for (int z = z0; z < z1; ++z) v[x][y][z] = c;
-        }
-    }
-}
-
-} // namespace
-
-MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table)
+MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table, const BlockSink& sink)
 {
     auto occ = MaskGrid::create(false);
     occ->setTransform(d.transform().copy());
@@ -85,6 +59,7 @@ MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table)
             const float lo = std::min(ly[x][y][z], ly[x + 1][y][z]), hi = std::max(hy[x][y][z], hy[x + 1][y][z]);
             if (table.anyVisible(lo, hi)) leaf.setValueOn(i);
         }
+        if (sink && !leaf.isEmpty()) sink(leaf.origin(), v); // a leaf pruneInactive keeps
     });
     tools::pruneInactive(ot);
     if (ot.activeTileCount() != 0) throw Error("internal: the occupancy tree holds active tiles");

@@ -8,12 +8,19 @@
 // every level (8^3, 128^3, 4096^3) are the empty space a ray crosses in one jump. When the
 // background itself can be visible, every cell of the density's active box (grown by one) is
 // active. Built in parallel over leaves; the result does not depend on the thread count.
+// `sink`, if given, is handed each leaf the tree keeps with the 9^3 density voxels its cells blend
+// (render/block.h), which the build reads anyway: render/density_bricks.h keeps them. It is called
+// from several threads at once, in no fixed order, and not at all when the background is visible.
 #pragma once
 #include "render/transfer_function.h"
 #include <openvdb/openvdb.h>
+#include <functional>
 
 namespace exshade::render {
 
-openvdb::MaskGrid::Ptr buildOccupancy(const openvdb::FloatGrid& density, const TransferTable& table);
+using BlockSink = std::function<void(const openvdb::Coord& origin, const float (&block)[9][9][9])>;
+
+openvdb::MaskGrid::Ptr buildOccupancy(const openvdb::FloatGrid& density, const TransferTable& table,
+                                      const BlockSink& sink = {});
 
 } // namespace exshade::render

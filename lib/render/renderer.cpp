@@ -65,7 +65,13 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
         mWorldMax = glm::max(mWorldMax, glm::dvec3(w[0], w[1], w[2]));
     }
 
-    mOcc = buildOccupancy(d, mTable);
+    // the density blocks the occupancy build gathers become the marcher's bricks (render/density_bricks.h)
+    constexpr size_t kBrickBytes = size_t(512) << 20;
+    DensityBricks::Collector blocks(kBrickBytes);
+    mOcc = buildOccupancy(d, mTable, blocks.sink());
+    mBricks = blocks.finish();
+    if (mBricks.empty() && mOcc->tree().leafCount() > 0) // the background shows: no blocks were gathered
+        mBricks = DensityBricks(d, mOcc->tree(), kBrickBytes);
     // the normal pack, for exaggerated shading only: the levels in use, interleaved per voxel
     if (options.model == shading::Model::Exaggerated) mPack = buildNormalPack(s.levels, levelsUsed(options, s));
 }

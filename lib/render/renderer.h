@@ -14,6 +14,7 @@
 #pragma once
 #include "image/image.h"
 #include "render/camera.h"
+#include "render/density_bricks.h"
 #include "render/normal_pack.h"
 #include "render/sampler.h"
 #include "render/transfer_function.h"
@@ -67,6 +68,8 @@ public:
     const stack::Stack& stack() const { return *mStack; }
     const std::shared_ptr<const stack::Stack>& sharedStack() const { return mStack; }
     const openvdb::MaskGrid& occupancy() const { return *mOcc; }
+    /// The density around each occupancy leaf, for the skipping marcher (empty if too large).
+    const DensityBricks& bricks() const { return mBricks; }
     const TransferTable& table() const { return mTable; }
     const NormalPack& normals() const { return mPack; }
     /// The world bounds the default camera frames: the normal set's (visible voxels + 1).
@@ -80,6 +83,7 @@ private:
     std::shared_ptr<const stack::Stack> mStack;
     TransferTable mTable;
     openvdb::MaskGrid::Ptr mOcc;
+    DensityBricks mBricks;
     NormalPack mPack;
     openvdb::BBoxd mIndexBox;
     glm::dvec3 mWorldMin, mWorldMax;

@@ -10,6 +10,7 @@
 // must hold no active tiles (buildOccupancy guarantees it). One walker per thread (it owns an
 // accessor); begin() starts a ray.
 #pragma once
+#include "render/density_bricks.h"
 #include "render/sampler.h"
 #include <openvdb/openvdb.h>
 #include <cmath>
@@ -19,7 +20,11 @@ namespace exshade::render {
 
 class LatticeWalk {
 public:
-    explicit LatticeWalk(const openvdb::MaskTree& occupancy) : mAcc(occupancy) {}
+    /// With `bricks` (built for this occupancy, not empty), brick() is the current leaf's block.
+    explicit LatticeWalk(const openvdb::MaskTree& occupancy, const DensityBricks* bricks = nullptr)
+        : mAcc(occupancy), mBricks(bricks && !bricks->empty() ? bricks : nullptr)
+    {
+    }
 
     void begin(const openvdb::Vec3d& origin, const openvdb::Vec3d& dir, double dt, int64_t k0, int64_t k1)
     {
@@ -54,6 +59,9 @@ public:
     }
 
     uint64_t jumps() const { return mJumps; }
+    /// The density block of the leaf of the last sample next() returned (null without bricks).
+    const float* brick() const { return mBrick; }
+    const openvdb::Coord& leafOrigin() const { return mLeafOrigin; }
 
 private:
     /// The sample at mK left the current leaf: probe the tree at its cell; in a missing node,
@@ -63,6 +71,7 @@ private:
         mLeaf = mAcc.probeConstLeaf(ijk);
         if (mLeaf) {
             mLeafOrigin = mLeaf->origin();
+            if (mBricks) mBrick = mBricks->find(mLeafOrigin);
             return;
         }
         jumpAcross(ijk); // a missing node (the tree holds no active tiles)
@@ -86,7 +95,9 @@ private:
     }
 
     openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
+    const DensityBricks* mBricks;
     const openvdb::MaskTree::LeafNodeType* mLeaf = nullptr;
+    const float* mBrick = nullptr;
     openvdb::Coord mLeafOrigin;
     openvdb::Vec3d mO, mD, mInv;
     double mDt = 1.0;
