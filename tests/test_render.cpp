@@ -367,6 +367,25 @@ TEST(TransferFunction, PiecewiseLinearAndSkippingTableAgree)
         }
 }
 
+TEST(TransferFunction, TheTableStaysFiniteAtTheEdgesOfFloat)
+{
+    // points beyond float's range are refused; points closer than a float resolves, or a NaN
+    // value looked up, give finite table entries (fuzz_colormap_json, finding 17)
+    EXPECT_THROW(render::TransferFunction({{0, 0, 0, 0, 0}, {4e67, 1, 1, 1, 1}}), UsageError);
+    EXPECT_THROW(render::TransferFunction({{-2e30, 0, 0, 0, 0}, {1, 1, 1, 1, 1}}), UsageError);
+    for (double gap : {1e-40, 1e-300, 0.0}) {
+        const render::TransferFunction tf({{1e-3, 0, 0, 0, 0}, {1e-3 + gap, 1, 1, 1, 1}}, "step");
+        const render::TransferTable table(tf, 0.5);
+        for (float v : {-1.0f, 0.0f, 1e-3f, 2e-3f, 1e30f, -INFINITY, INFINITY, NAN}) {
+            const auto c = table(v);
+            for (float x : c) ASSERT_TRUE(std::isfinite(x)) << gap << " " << v;
+            if (v >= 2e-3f) EXPECT_GT(c[3], 0.0f) << gap << " " << v << ": above the step";
+            if (v <= 0.0f) EXPECT_EQ(c[3], 0.0f) << gap << " " << v << ": below the step";
+            (void)table.anyVisible(v, 1.0f);
+        }
+    }
+}
+
 namespace {
 
 /// A stack whose level 0 is another stack's level `i` (the same grids, shared).

@@ -106,10 +106,11 @@ TEST(RenderCli, AMalformedTransferFunctionFails)
     expectFailure(stackFile() + " --tf no-such-preset", dir() + "/tf3.exr", "no-such-preset");
 }
 
-TEST(RenderCli, ATransferFunctionWithValuesOfTheWrongJsonTypeIsOneFileError)
+TEST(RenderCli, ATransferFunctionWithValuesOfTheWrongTypeOrRangeIsOneFileError)
 {
     // each value of the wrong JSON type (fuzz_tf_json, finding 16: "space" an array made the JSON
-    // library throw its own type error) is refused with the file named, exit 1, no image
+    // library throw its own type error) or out of range is refused with the file named, exit 1,
+    // no image
     const std::pair<const char*, const char*> cases[] = {
         {"{\"space\": [[-5.2, 0.1, 0.1, 0.1, 0]], \"points\": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}", "\"space\""},
         {"{\"space\": 3, \"points\": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}", "\"space\""},
@@ -117,6 +118,9 @@ TEST(RenderCli, ATransferFunctionWithValuesOfTheWrongJsonTypeIsOneFileError)
         {"{\"points\": [[0, 1, \"1\", 1, 0], [1, 1, 1, 1, 1]]}", "number"},
         {"[{\"RGBPoints\": \"0 0 0 0\"}]", "RGBPoints"},
         {"[{\"RGBPoints\": [0, 0, 0, 1, 1, 1, 0, 0], \"Points\": [0, null, 0.5, 0]}]", "number"},
+        // fuzz_colormap_json, finding 17: a finite double beyond float's range made the table NaN
+        {"[{\"RGBPoints\": [4e67, 0.2, 0.3, 0.7, 5e67, 0.8, 0.8, 0.8]}]", "1e30"},
+        {"{\"points\": [[-1e31, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}", "1e30"},
     };
     int i = 0;
     for (const auto& [text, what] : cases) {

@@ -16,7 +16,10 @@ TransferFunction::TransferFunction(std::vector<ControlPoint> points, std::string
         for (float c : {p.r, p.g, p.b, p.a})
             if (!(std::isfinite(c) && c >= 0.0f && c <= 1.0f))
                 throw UsageError("transfer function '" + mName + "': colour and opacity must lie in [0, 1]");
-        if (!std::isfinite(p.x)) throw UsageError("transfer function '" + mName + "': non-finite value");
+        // the renderer bakes the function into a float table: every value, and the range, must fit
+        if (!(std::fabs(p.x) <= kMaxValue))
+            throw UsageError("transfer function '" + mName + "': control point value " + std::to_string(p.x) +
+                             " is not a number in [-1e30, 1e30]");
     }
 }
 
@@ -183,7 +186,8 @@ TransferTable::TransferTable(const TransferFunction& tf, double stepRatio, int n
     double lo = P.front().x, hi = P.back().x;
     if (!(hi > lo)) hi = lo + 1.0;
     this->lo = float(lo);
-    scale = float((n - 1) / (hi - lo));
+    // points closer than a float can resolve (|x| <= 1e30, TransferFunction): a step at lo
+    scale = float(std::min((n - 1) / (hi - lo), 1e30));
     rgba.resize(n);
     for (int i = 0; i < n; ++i) {
         auto c = tf.evaluate(lo + (hi - lo) * i / (n - 1));

@@ -30,6 +30,9 @@ struct ValueFrame {
 
 class TransferFunction {
 public:
+    /// The largest |value| a control point may have (the table the renderer bakes is float).
+    static constexpr double kMaxValue = 1e30;
+
     TransferFunction() = default;
     explicit TransferFunction(std::vector<ControlPoint> points, std::string name = "custom");
 
@@ -76,7 +79,8 @@ struct TransferTable {
     float position(float v) const
     {
         const float f = (v - lo) * scale;
-        return f < 0.0f ? 0.0f : (f > float(size - 1) ? float(size - 1) : f);
+        // written so that a NaN lands on entry 0, never on an out-of-range index
+        return f > 0.0f ? (f < float(size - 1) ? f : float(size - 1)) : 0.0f;
     }
     std::array<float, 4> operator()(float v) const
     {
