@@ -264,3 +264,46 @@ TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)
     EXPECT_TRUE(small.finish().empty());
     EXPECT_TRUE(render::DensityBricks(*d, occ->tree(), 1000).empty());
 }
+
+TEST(NormalPack, BrickIndicesReadTheSameRecordsAsTheTree)
+{
+    // a density and levels on the same voxels; the pack read with and without the brick hint
+    const auto d = randomDensity(31);
+    std::vector<Vec3SGrid::Ptr> levels;
+    std::mt19937 rng(32);
+    std::uniform_real_distribution<float> v(-1.0f, 1.0f);
+    for (int l = 0; l < 3; ++l) {
+        auto g = Vec3SGrid::create(Vec3s(0.0f));
+        g->tree().topologyUnion(d->tree());
+        g->tree().voxelizeActiveTiles();
+        for (auto it = g->tree().beginValueOn(); it; ++it) it.setValue(Vec3s(v(rng), v(rng), v(rng)));
+        levels.push_back(g);
+    }
+    render::DensityBricks::Collector blocks(size_t(1) << 30);
+    const auto occ = render::buildOccupancy(*d, thresholdTable(0.3), blocks.sink());
+    const render::DensityBricks bricks = blocks.finish();
+    auto pack = render::buildNormalPack(levels, 3);
+    render::attachBricks(pack, bricks);
+    ASSERT_EQ(pack.bricks, bricks.count());
+    render::PackedTrilinear hinted(pack), plain(pack);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    size_t compared = 0;
+    for (int32_t b = 0; b < int32_t(bricks.count()); ++b) {
+        const Coord o = bricks.origin(b);
+        for (int n = 0; n < 32; ++n) {
+            const float x = float(o[0]) + 8.0f * u(rng), y = float(o[1]) + 8.0f * u(rng), z = float(o[2]) + 8.0f * u(rng);
+            Vec3s a[3], c[3];
+            hinted.levels<3>(x, y, z, a, b, o);
+            plain.levels<3>(x, y, z, c);
+            for (int l = 0; l < 3; ++l) ASSERT_EQ(a[l], c[l]) << "brick " << b << " level " << l;
+            ++compared;
+        }
+    }
+    EXPECT_GT(compared, 1000u);
+    // a sample whose cell lies outside the hinted brick's leaf reads the tree
+    Vec3s a[3], c[3];
+    const Coord o = bricks.origin(0);
+    hinted.levels<3>(float(o[0]) + 20.5f, float(o[1]) + 0.5f, float(o[2]) + 0.5f, a, 0, o);
+    plain.levels<3>(float(o[0]) + 20.5f, float(o[1]) + 0.5f, float(o[2]) + 0.5f, c);
+    for (int l = 0; l < 3; ++l) EXPECT_EQ(a[l], c[l]) << "a cell outside the hinted leaf reads the tree";
+}

@@ -9,19 +9,20 @@
 
 namespace exshade::render {
 
-inline void gatherBlock(const openvdb::FloatGrid::ConstAccessor& acc, const openvdb::Coord& origin, float (&v)[9][9][9])
+template<typename AccT, typename ValueT>
+inline void gatherBlock(const AccT& acc, const openvdb::Coord& origin, ValueT (&v)[9][9][9])
 {
     for (int n = 0; n < 8; ++n) {
         const int dx = (n >> 2) & 1, dy = (n >> 1) & 1, dz = n & 1;
         const openvdb::Coord o = origin.offsetBy(8 * dx, 8 * dy, 8 * dz);
         const int x0 = dx ? 8 : 0, x1 = dx ? 9 : 8, y0 = dy ? 8 : 0, y1 = dy ? 9 : 8, z0 = dz ? 8 : 0, z1 = dz ? 9 : 8;
         if (const auto* leaf = acc.probeConstLeaf(o)) {
-            const float* d = leaf->buffer().data();
+            const auto* d = leaf->buffer().data();
             for (int x = x0; x < x1; ++x)
                 for (int y = y0; y < y1; ++y)
                     for (int z = z0; z < z1; ++z) v[x][y][z] = d[((x - x0) << 6) | ((y - y0) << 3) | (z - z0)];
         } else {
-            const float c = acc.getValue(o);
+            const ValueT c = acc.getValue(o);
             for (int x = x0; x < x1; ++x)
                 for (int y = y0; y < y1; ++y)
                     for (int z = z0; z < z1; ++z) v[x][y][z] = c;

@@ -26,6 +26,7 @@ DensityBricks::DensityBricks(const FloatGrid& density, const MaskTree& occupancy
     mIndex.reserve(origins.size());
     for (size_t i = 0; i < origins.size(); ++i) mIndex.emplace(origins[i], uint32_t(i));
     mCount = origins.size();
+    mOrigins = std::move(origins);
 }
 
 BlockSink DensityBricks::Collector::sink()
@@ -49,6 +50,7 @@ DensityBricks DensityBricks::Collector::finish()
     for (Part& p : mParts) {
         std::copy(p.values.begin(), p.values.end(), b.mValues.get() + i * kSize);
         for (const Coord& o : p.origins) b.mIndex.emplace(o, uint32_t(i++));
+        b.mOrigins.insert(b.mOrigins.end(), p.origins.begin(), p.origins.end());
     }
     b.mCount = i;
     return b;

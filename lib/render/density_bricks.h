@@ -52,23 +52,43 @@ public:
     size_t count() const { return mCount; }
     size_t bytes() const { return mCount * kSize * sizeof(float); }
 
-    /// The block of the occupancy leaf at `origin`, or null (no such leaf, or no bricks built).
-    const float* find(const openvdb::Coord& origin) const
+    /// The number of the brick of the occupancy leaf at `origin`, or -1 (no such leaf, or no
+    /// bricks built). Bricks are numbered 0 .. count() - 1; origin(i) is brick i's leaf.
+    int32_t number(const openvdb::Coord& origin) const
     {
         const auto it = mIndex.find(origin);
-        return it == mIndex.end() ? nullptr : mValues.get() + size_t(it->second) * kSize;
+        return it == mIndex.end() ? -1 : int32_t(it->second);
     }
+    const float* block(int32_t i) const { return mValues.get() + size_t(i) * kSize; }
+    const openvdb::Coord& origin(int32_t i) const { return mOrigins[size_t(i)]; }
+    /// The block of the occupancy leaf at `origin`, or null.
+    const float* find(const openvdb::Coord& origin) const
+    {
+        const int32_t i = number(origin);
+        return i < 0 ? nullptr : block(i);
+    }
+    /// The offset in a block of cell ijk of the leaf at `origin`, or -1 when the cell lies
+    /// outside that leaf. The cell's 8 voxels are at the offset plus kCorner[0 .. 7].
+    static int offset(const openvdb::Coord& origin, const openvdb::Coord& ijk)
+    {
+        const unsigned lx = unsigned(ijk[0] - origin[0]), ly = unsigned(ijk[1] - origin[1]), lz = unsigned(ijk[2] - origin[2]);
+        if ((lx | ly | lz) > 7u) return -1;
+        return int((lx * kSide + ly) * kSide + lz);
+    }
+    /// Corner k = (dx << 2) | (dy << 1) | dz of a cell, as an offset in a block.
+    static constexpr int kCorner[8] = {0, 1, kSide, kSide + 1, kSide * kSide, kSide * kSide + 1, kSide * kSide + kSide,
+                                       kSide * kSide + kSide + 1};
 
     /// The trilinear sample at index-space (x, y, z), whose cell ijk = floor(p) lies in the leaf
     /// of block `b` at `origin`; false (nothing written) when the cell lies outside that leaf.
     static bool sample(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float x, float y, float z,
                        float& out)
     {
-        const unsigned lx = unsigned(ijk[0] - origin[0]), ly = unsigned(ijk[1] - origin[1]), lz = unsigned(ijk[2] - origin[2]);
-        if ((lx | ly | lz) > 7u) return false;
-        const float* d = b + (lx * kSide + ly) * kSide + lz;
-        constexpr int X = kSide * kSide, Y = kSide;
-        const float c[8] = {d[0], d[1], d[Y], d[Y + 1], d[X], d[X + 1], d[X + Y], d[X + Y + 1]};
+        const int o = offset(origin, ijk);
+        if (o < 0) return false;
+        const float* d = b + o;
+        const float c[8] = {d[kCorner[0]], d[kCorner[1]], d[kCorner[2]], d[kCorner[3]],
+                            d[kCorner[4]], d[kCorner[5]], d[kCorner[6]], d[kCorner[7]]};
         // the same arithmetic as Trilinear (render/sampler.h), so the same float
         const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         const float c00 = c[0] + (c[1] - c[0]) * w, c01 = c[2] + (c[3] - c[2]) * w;
@@ -87,6 +107,7 @@ private:
         }
     };
     std::unique_ptr<float[]> mValues;
+    std::vector<openvdb::Coord> mOrigins;
     std::unordered_map<openvdb::Coord, uint32_t, OriginHash> mIndex;
     size_t mCount = 0;
 };

@@ -87,7 +87,8 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                     const auto c = table(v);
                     if (c[3] <= 0.0f) continue;
                     ++ts.shaded;
-                    const float s = shade(fx, fy, fz, t, n0, terms);
+                    const SampleSite site{Skip ? walk.brickNumber() : -1, walk.leafOrigin()};
+                    const float s = shade(fx, fy, fz, t, site, n0, terms);
                     const float w = (1.0f - A) * c[3];
                     C[0] += w * c[0] * s;
                     C[1] += w * c[1] * s;

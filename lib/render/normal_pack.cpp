@@ -1,4 +1,7 @@
 #include "render/normal_pack.h"
+#include "render/block.h"
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include "common/error.h"
 #include <openvdb/tree/LeafManager.h>
 
@@ -38,6 +41,24 @@ NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count)
         }
     });
     return pack;
+}
+
+void attachBricks(NormalPack& pack, const DensityBricks& bricks)
+{
+    pack.bricks = 0;
+    pack.brickIndices.reset();
+    if (!pack.index || bricks.empty()) return;
+    const size_t n = bricks.count();
+    pack.brickIndices.reset(new int32_t[n * DensityBricks::kSize]); // every block is written below
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16), [&](const tbb::blocked_range<size_t>& r) {
+        const auto acc = pack.index->getConstAccessor();
+        int32_t v[DensityBricks::kSide][DensityBricks::kSide][DensityBricks::kSide];
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            gatherBlock(acc, bricks.origin(int32_t(i)), v);
+            std::copy(&v[0][0][0], &v[0][0][0] + DensityBricks::kSize, pack.brickIndices.get() + i * DensityBricks::kSize);
+        }
+    });
+    pack.bricks = n;
 }
 
 } // namespace exshade::render

@@ -6,6 +6,7 @@
 // not hold reads that level's value there (its background outside its tree). Built once per
 // Scene, in parallel over leaves (the same records for any thread count); read-only afterwards.
 #pragma once
+#include "render/density_bricks.h"
 #include "render/sampler.h"
 #include <openvdb/openvdb.h>
 #include <cstddef>
@@ -20,25 +21,40 @@ struct NormalPack {
     std::unique_ptr<openvdb::Vec3s[]> records; ///< `levels` records per indexed voxel
     size_t voxels = 0;                         ///< indexed voxels
     int levels = 0;
+    /// For brick i of the scene's DensityBricks, the 9^3 record indices its cells read (-1: no
+    /// record), at i * DensityBricks::kSize: a sample in a brick's leaf needs no tree access.
+    std::unique_ptr<int32_t[]> brickIndices;
+    size_t bricks = 0;
 };
 
 /// Packs levels[0 .. count) (count <= levels.size(), >= 1).
 NormalPack buildNormalPack(const std::vector<openvdb::Vec3SGrid::Ptr>& levels, int count);
 
+/// Fills pack.brickIndices for every brick of `bricks` (built for the same density's occupancy).
+void attachBricks(NormalPack& pack, const DensityBricks& bricks);
+
 /// Trilinear reconstruction of the first L levels of a NormalPack at index-space p (L a
 /// compile-time count, so the loops unroll; L <= pack.levels). out[i] receives level i (not
-/// normalized); corners without a record contribute zero.
+/// normalized); corners without a record contribute zero. `brick` (with its leaf's `origin`)
+/// names the DensityBricks brick whose leaf the sample's cell is likely in, or -1.
 class PackedTrilinear {
 public:
     explicit PackedTrilinear(const NormalPack& pack) : mPack(pack), mAcc(pack.index->tree()) {}
 
     template<int L>
-    EXSHADE_ALWAYS_INLINE void levels(float x, float y, float z, openvdb::Vec3s* out)
+    EXSHADE_ALWAYS_INLINE void levels(float x, float y, float z, openvdb::Vec3s* out, int32_t brick = -1,
+                                      const openvdb::Coord& origin = openvdb::Coord())
     {
         static_assert(L >= 1 && L <= 8, "1 to 8 levels");
         const openvdb::Coord ijk = cellOf(x, y, z);
         if (ijk != mCell) { // consecutive samples in one cell reuse its 8 indices
-            fetchCell(mAcc, ijk, mIdx);
+            const int off = brick >= 0 && size_t(brick) < mPack.bricks ? DensityBricks::offset(origin, ijk) : -1;
+            if (off >= 0) { // in the brick's leaf: its block holds the 8 indices
+                const int32_t* b = mPack.brickIndices.get() + size_t(brick) * DensityBricks::kSize + off;
+                for (int k = 0; k < 8; ++k) mIdx[k] = b[DensityBricks::kCorner[k]];
+            } else {
+                fetchCell(mAcc, ijk, mIdx);
+            }
             mCell = ijk;
         }
         const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);

@@ -73,7 +73,10 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
     if (mBricks.empty() && mOcc->tree().leafCount() > 0) // the background shows: no blocks were gathered
         mBricks = DensityBricks(d, mOcc->tree(), kBrickBytes);
     // the normal pack, for exaggerated shading only: the levels in use, interleaved per voxel
-    if (options.model == shading::Model::Exaggerated) mPack = buildNormalPack(s.levels, levelsUsed(options, s));
+    if (options.model == shading::Model::Exaggerated) {
+        mPack = buildNormalPack(s.levels, levelsUsed(options, s));
+        attachBricks(mPack, mBricks); // the record indices of each brick's cells, for the skipping marcher
+    }
 }
 
 Camera cameraFor(const Scene& scene, const CameraOptions& options)

@@ -28,6 +28,13 @@ inline glm::vec3 shadingNormal(const Vec3s& g)
 }
 
 /// What every shader of one frame reads: fixed for the frame.
+/// Where the marcher found a sample: the DensityBricks brick of the walk's leaf (-1: none) and
+/// that leaf's origin. A hint: shaders check that the sample's cell lies in that leaf.
+struct SampleSite {
+    int32_t brick = -1;
+    Coord origin;
+};
+
 struct FrameContext {
     const Scene& scene;
     const RenderOptions& options;
@@ -44,7 +51,11 @@ struct ShadeNone {
     explicit ShadeNone(const FrameContext&) {}
     int termCount() const { return 0; }
     void beginRay(const Vec3d&, const Vec3d&) {}
-    float operator()(float, float, float, double, glm::vec3& n0, float*) { n0 = glm::vec3(0.0f); return 1.0f; }
+    float operator()(float, float, float, double, const SampleSite&, glm::vec3& n0, float*)
+    {
+        n0 = glm::vec3(0.0f);
+        return 1.0f;
+    }
 };
 
 template<bool Toon>
@@ -57,7 +68,7 @@ struct ShadeOneLevel {
         : level(*f.scene.stack().levels[size_t(f.options.level)]), params(f.params), light(f.light) {}
     int termCount() const { return 0; }
     void beginRay(const Vec3d&, const Vec3d&) {}
-    float operator()(float x, float y, float z, double, glm::vec3& n0, float*)
+    float operator()(float x, float y, float z, double, const SampleSite&, glm::vec3& n0, float*)
     {
         n0 = shadingNormal(level(x, y, z));
         return Toon ? shading::toon(n0, light, params) : shading::lit(n0, light, params);
@@ -88,11 +99,11 @@ struct ShadeExaggerated {
     }
     int termCount() const { return L; }
     void beginRay(const Vec3d& o, const Vec3d& d) { origin = o; dir = d; }
-    float operator()(float x, float y, float z, double t, glm::vec3& n0, float* terms)
+    float operator()(float x, float y, float z, double t, const SampleSite& site, glm::vec3& n0, float* terms)
     {
         Vec3s g[L];
         glm::vec3 n[L];
-        packed.levels<L>(x, y, z, g);
+        packed.levels<L>(x, y, z, g, site.brick, site.origin);
         for (int i = 0; i < L; ++i) n[i] = shadingNormal(g[i]);
         n0 = n[0];
         const float a = params.exaggeration;

@@ -59,8 +59,10 @@ public:
     }
 
     uint64_t jumps() const { return mJumps; }
-    /// The density block of the leaf of the last sample next() returned (null without bricks).
+    /// The density block of the leaf of the last sample next() returned (null without bricks),
+    /// and its brick number (-1 without).
     const float* brick() const { return mBrick; }
+    int32_t brickNumber() const { return mBrickNo; }
     const openvdb::Coord& leafOrigin() const { return mLeafOrigin; }
 
 private:
@@ -71,7 +73,10 @@ private:
         mLeaf = mAcc.probeConstLeaf(ijk);
         if (mLeaf) {
             mLeafOrigin = mLeaf->origin();
-            if (mBricks) mBrick = mBricks->find(mLeafOrigin);
+            if (mBricks) {
+                mBrickNo = mBricks->number(mLeafOrigin);
+                mBrick = mBrickNo < 0 ? nullptr : mBricks->block(mBrickNo);
+            }
             return;
         }
         jumpAcross(ijk); // a missing node (the tree holds no active tiles)
@@ -98,6 +103,7 @@ private:
     const DensityBricks* mBricks;
     const openvdb::MaskTree::LeafNodeType* mLeaf = nullptr;
     const float* mBrick = nullptr;
+    int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;
     openvdb::Vec3d mO, mD, mInv;
     double mDt = 1.0;
