@@ -1,5 +1,6 @@
 // exshade/render/integrator.h — front-to-back compositing along each pixel's ray.
-// Contract: a pixel's ray is clipped to the density's active index box (slabs), then sampled on
+// Contract: a pixel's ray is clipped to the scene's march box (slabs: the density's active index
+// box and the occupancy's cells, outside which every sample is transparent), then sampled on
 // its lattice t_k = k dt from the eye; with Skip, the lattice points are those LatticeWalk
 // returns (render/traversal.h: exactly the ones in active occupancy cells), without, every one:
 // the occupancy is built so that the points skipped have zero opacity, so the image is the same.
@@ -29,7 +30,11 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const FloatGrid& density = *scene.stack().density;
     const auto& table = scene.table();
     const double dt = scene.stepWorld();
-    const BBoxd box = scene.indexBox();
+    const BBoxd box = scene.marchBox();
+    if (!scene.anyVisible()) { // every pixel stays clear
+        bar.add(uint64_t(r.size()));
+        return;
+    }
     const math::Transform& xf = density.transform();
     const double termination = f.options.termination;
     const int W = camera.width(), H = camera.height();

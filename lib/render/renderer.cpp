@@ -70,6 +70,17 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
     DensityBricks::Collector blocks(kBrickBytes);
     mOcc = buildOccupancy(d, mTable, blocks.sink());
     mBricks = blocks.finish();
+    // rays are clipped to the density's box and to the cells that can be visible: a sample p
+    // with floor(p) outside the occupancy's box has zero opacity, with skipping or without
+    const CoordBBox ob = mOcc->evalActiveVoxelBoundingBox();
+    if (ob.empty()) {
+        mVisible = false; // nothing can be visible: no ray is marched
+    } else {
+        const Vec3d lo = maxComponent(mIndexBox.min(), ob.min().asVec3d());
+        const Vec3d hi = minComponent(mIndexBox.max(), ob.max().asVec3d() + Vec3d(1.0));
+        mVisible = lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2];
+        mMarchBox = BBoxd(lo, hi);
+    }
     if (mBricks.empty() && mOcc->tree().leafCount() > 0) // the background shows: no blocks were gathered
         mBricks = DensityBricks(d, mOcc->tree(), kBrickBytes);
     // the normal pack, for exaggerated shading only: the levels in use, interleaved per voxel

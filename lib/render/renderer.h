@@ -75,7 +75,13 @@ public:
     /// The world bounds the default camera frames: the normal set's (visible voxels + 1).
     glm::dvec3 worldMin() const { return mWorldMin; }
     glm::dvec3 worldMax() const { return mWorldMax; }
+    /// The density's active index box (voxel centres).
     openvdb::BBoxd indexBox() const { return mIndexBox; }
+    /// The index box rays are clipped to: the density's box and the occupancy's cells (a sample
+    /// outside it has zero opacity). Meaningful only when anyVisible().
+    openvdb::BBoxd marchBox() const { return mMarchBox; }
+    /// False when no cell can be visible (an empty occupancy): no ray needs marching.
+    bool anyVisible() const { return mVisible; }
     double stepWorld() const { return mStepWorld; }
     double step() const { return mStep; }
 
@@ -85,7 +91,8 @@ private:
     openvdb::MaskGrid::Ptr mOcc;
     DensityBricks mBricks;
     NormalPack mPack;
-    openvdb::BBoxd mIndexBox;
+    openvdb::BBoxd mIndexBox, mMarchBox;
+    bool mVisible = true;
     glm::dvec3 mWorldMin, mWorldMax;
     double mStep, mStepWorld;
 };
