@@ -95,6 +95,24 @@ TEST(Skipping, SameImageOnTheSparseScene)
     }
 }
 
+TEST(Skipping, ATransferFunctionThatShowsNothingMarchesNoSampleAndLeavesTheImageClear)
+{
+    // every value of the blobs lies below the ramp: the occupancy is empty, no ray is marched
+    // with skipping, and without it every sample is transparent; both images are clear
+    const auto s = prepStack(grids::sparseBlobs(128), 2);
+    const double top = s.info.valueMax;
+    const render::TransferFunction none({{top + 1.0, 1, 1, 1, 0}, {top + 2.0, 1, 1, 1, 1}}, "above");
+    render::RenderOptions on, off;
+    off.skip = false;
+    render::RenderStats son, soff;
+    const auto a = renderStack(s, on, smallCamera(64), &none, &son);
+    const auto b = renderStack(s, off, smallCamera(64), &none, &soff);
+    EXPECT_EQ(son.samples, 0u);
+    EXPECT_GT(soff.samples, 0u) << "without skipping the box is still marched";
+    for (float v : a.rgba) ASSERT_EQ(v, 0.0f);
+    for (float v : b.rgba) ASSERT_EQ(v, 0.0f);
+}
+
 TEST(Skipping, SameImageOnARealVolumeFromEveryAngle)
 {
     const std::string path = "/usr/share/doc/libvolpack1-dev/examples/brainsmall.den";

@@ -11,9 +11,9 @@ using namespace openvdb;
 DensityBricks::DensityBricks(const FloatGrid& density, const MaskTree& occupancy, size_t maxBytes)
 {
     std::vector<Coord> origins;
+    if (occupancy.leafCount() == 0 || occupancy.leafCount() > maxBytes / (kSize * sizeof(float))) return;
     origins.reserve(occupancy.leafCount());
     for (auto it = occupancy.cbeginLeaf(); it; ++it) origins.push_back(it->origin());
-    if (origins.empty() || origins.size() > maxBytes / (kSize * sizeof(float))) return;
     mValues.reset(new float[origins.size() * kSize]); // every block is written below
     tbb::parallel_for(tbb::blocked_range<size_t>(0, origins.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
         const auto acc = density.getConstAccessor();
@@ -43,7 +43,10 @@ DensityBricks DensityBricks::Collector::finish()
 {
     DensityBricks b;
     const size_t n = mOffered.load();
-    if (n == 0 || n > mMax) return b;
+    if (n == 0 || n > mMax) {
+        mParts.clear();
+        return b;
+    }
     b.mValues.reset(new float[n * kSize]);
     b.mIndex.reserve(n);
     size_t i = 0;
@@ -51,6 +54,8 @@ DensityBricks DensityBricks::Collector::finish()
         std::copy(p.values.begin(), p.values.end(), b.mValues.get() + i * kSize);
         for (const Coord& o : p.origins) b.mIndex.emplace(o, uint32_t(i++));
         b.mOrigins.insert(b.mOrigins.end(), p.origins.begin(), p.origins.end());
+        std::vector<float>().swap(p.values); // each part freed once copied: the peak stays near one copy
+        std::vector<Coord>().swap(p.origins);
     }
     b.mCount = i;
     return b;

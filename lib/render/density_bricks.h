@@ -35,8 +35,10 @@ public:
     public:
         explicit Collector(size_t maxBytes) : mMax(maxBytes / (kSize * sizeof(float))) {}
         BlockSink sink();
-        /// The bricks of every block kept; empty if more than maxBytes were offered, or none.
+        /// The bricks of every block kept (releasing the collector's copies); empty if more than
+        /// maxBytes were offered (overflowed()), or none.
         DensityBricks finish();
+        bool overflowed() const { return mOffered.load() > mMax; }
 
     private:
         struct Part {
@@ -71,7 +73,8 @@ public:
     /// outside that leaf. The cell's 8 voxels are at the offset plus kCorner[0 .. 7].
     static int offset(const openvdb::Coord& origin, const openvdb::Coord& ijk)
     {
-        const unsigned lx = unsigned(ijk[0] - origin[0]), ly = unsigned(ijk[1] - origin[1]), lz = unsigned(ijk[2] - origin[2]);
+        const unsigned lx = unsigned(ijk[0]) - unsigned(origin[0]), ly = unsigned(ijk[1]) - unsigned(origin[1]),
+                       lz = unsigned(ijk[2]) - unsigned(origin[2]); // modular: no signed overflow
         if ((lx | ly | lz) > 7u) return -1;
         return int((lx * kSide + ly) * kSide + lz);
     }

@@ -1,7 +1,7 @@
 // exshade/render/integrator.h — front-to-back compositing along each pixel's ray.
-// Contract: a pixel's ray is clipped to the scene's march box (slabs: the density's active index
-// box and the occupancy's cells, outside which every sample is transparent), then sampled on
-// its lattice t_k = k dt from the eye; with Skip, the lattice points are those LatticeWalk
+// Contract: a pixel's ray is clipped (slabs) to the density's active index box and, with Skip, to
+// the occupancy's cells too (the scene's march box: outside it every sample is transparent), then
+// sampled on its lattice t_k = k dt from the eye; with Skip, the lattice points are those LatticeWalk
 // returns (render/traversal.h: exactly the ones in active occupancy cells), without, every one:
 // the occupancy is built so that the points skipped have zero opacity, so the image is the same.
 // Opacity comes from the step-corrected table, colour times the shader's shade; compositing is
@@ -30,8 +30,9 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const FloatGrid& density = *scene.stack().density;
     const auto& table = scene.table();
     const double dt = scene.stepWorld();
-    const BBoxd box = scene.marchBox();
-    if (!scene.anyVisible()) { // every pixel stays clear
+    // skipping clips to the occupancy's box too; without, the reference marches the density's box
+    const BBoxd box = Skip ? scene.marchBox() : scene.indexBox();
+    if (Skip && !scene.anyVisible()) { // every pixel stays clear
         bar.add(uint64_t(r.size()));
         return;
     }

@@ -65,11 +65,17 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
         mWorldMax = glm::max(mWorldMax, glm::dvec3(w[0], w[1], w[2]));
     }
 
-    // the density blocks the occupancy build gathers become the marcher's bricks (render/density_bricks.h)
+    // the density blocks the occupancy build gathers become the marcher's bricks (render/density_bricks.h;
+    // and the pack's record indices per brick, as many bytes again): none past 512 MiB, the tree is read instead
     constexpr size_t kBrickBytes = size_t(512) << 20;
-    DensityBricks::Collector blocks(kBrickBytes);
-    mOcc = buildOccupancy(d, mTable, blocks.sink());
-    mBricks = blocks.finish();
+    {
+        DensityBricks::Collector blocks(kBrickBytes);
+        mOcc = buildOccupancy(d, mTable, blocks.sink());
+        const bool overflowed = blocks.overflowed();
+        mBricks = blocks.finish();
+        if (mBricks.empty() && !overflowed && mOcc->tree().leafCount() > 0) // the background shows: none gathered
+            mBricks = DensityBricks(d, mOcc->tree(), kBrickBytes);
+    }
     // rays are clipped to the density's box and to the cells that can be visible: a sample p
     // with floor(p) outside the occupancy's box has zero opacity, with skipping or without
     const CoordBBox ob = mOcc->evalActiveVoxelBoundingBox();
@@ -81,8 +87,6 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
         mVisible = lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2];
         mMarchBox = BBoxd(lo, hi);
     }
-    if (mBricks.empty() && mOcc->tree().leafCount() > 0) // the background shows: no blocks were gathered
-        mBricks = DensityBricks(d, mOcc->tree(), kBrickBytes);
     // the normal pack, for exaggerated shading only: the levels in use, interleaved per voxel
     if (options.model == shading::Model::Exaggerated) {
         mPack = buildNormalPack(s.levels, levelsUsed(options, s));

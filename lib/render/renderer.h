@@ -77,8 +77,8 @@ public:
     glm::dvec3 worldMax() const { return mWorldMax; }
     /// The density's active index box (voxel centres).
     openvdb::BBoxd indexBox() const { return mIndexBox; }
-    /// The index box rays are clipped to: the density's box and the occupancy's cells (a sample
-    /// outside it has zero opacity). Meaningful only when anyVisible().
+    /// The index box skipping rays are clipped to: the density's box and the occupancy's cells (a
+    /// sample outside it has zero opacity). Meaningful only when anyVisible().
     openvdb::BBoxd marchBox() const { return mMarchBox; }
     /// False when no cell can be visible (an empty occupancy): no ray needs marching.
     bool anyVisible() const { return mVisible; }

@@ -1,4 +1,5 @@
 #include "render/transfer_function.h"
+#include <cstdio>
 #include "common/error.h"
 #include <nlohmann/json.hpp>
 #include <algorithm>
@@ -18,8 +19,11 @@ TransferFunction::TransferFunction(std::vector<ControlPoint> points, std::string
                 throw UsageError("transfer function '" + mName + "': colour and opacity must lie in [0, 1]");
         // the renderer bakes the function into a float table: every value, and the range, must fit
         if (!(std::fabs(p.x) <= kMaxValue))
-            throw UsageError("transfer function '" + mName + "': control point value " + std::to_string(p.x) +
-                             " is not a number in [-1e30, 1e30]");
+        {
+            char v[32];
+            std::snprintf(v, sizeof v, "%g", p.x);
+            throw UsageError("transfer function '" + mName + "': control point value " + v + " is not a number in [-1e30, 1e30]");
+        }
     }
 }
 
