@@ -11,6 +11,7 @@
 // the marcher reads the tree instead).
 #pragma once
 #include "render/occupancy.h"
+#include "render/sampler.h"
 #include <openvdb/openvdb.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <atomic>
@@ -92,12 +93,7 @@ public:
         const float* d = b + o;
         const float c[8] = {d[kCorner[0]], d[kCorner[1]], d[kCorner[2]], d[kCorner[3]],
                             d[kCorner[4]], d[kCorner[5]], d[kCorner[6]], d[kCorner[7]]};
-        // the same arithmetic as Trilinear (render/sampler.h), so the same float
-        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
-        const float c00 = c[0] + (c[1] - c[0]) * w, c01 = c[2] + (c[3] - c[2]) * w;
-        const float c10 = c[4] + (c[5] - c[4]) * w, c11 = c[6] + (c[7] - c[6]) * w;
-        const float c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
-        out = c0 + (c1 - c0) * u;
+        out = blendCell(c, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2])); // Trilinear's blend
         return true;
     }
 

@@ -54,6 +54,17 @@ inline void fetchCell(AccT& acc, const openvdb::Coord& ijk, ValueT c[8])
     for (int k = 0; k < 8; ++k) c[k] = acc.getValue(ijk.offsetBy((k >> 2) & 1, (k >> 1) & 1, k & 1));
 }
 
+/// The trilinear blend of a cell's 8 values c[(dx << 2) | (dy << 1) | dz] at fractional position
+/// (u, v, w): the one expression every float sampler uses, so they agree bit for bit.
+template<typename ValueT>
+inline ValueT blendCell(const ValueT c[8], float u, float v, float w)
+{
+    const ValueT c00 = c[0] + (c[1] - c[0]) * w, c01 = c[2] + (c[3] - c[2]) * w;
+    const ValueT c10 = c[4] + (c[5] - c[4]) * w, c11 = c[6] + (c[7] - c[6]) * w;
+    const ValueT c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
+    return c0 + (c1 - c0) * u;
+}
+
 /// Trilinear reconstruction; consecutive samples in the same cell reuse its 8 values (a ray at
 /// step 0.5 voxel takes one to two samples in each cell it crosses).
 template<typename GridT>
@@ -71,12 +82,7 @@ public:
             fetchCell(mAcc, ijk, mC);
             mCell = ijk;
         }
-        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
-        const ValueT* c = mC;
-        const ValueT c00 = c[0] + (c[1] - c[0]) * w, c01 = c[2] + (c[3] - c[2]) * w;
-        const ValueT c10 = c[4] + (c[5] - c[4]) * w, c11 = c[6] + (c[7] - c[6]) * w;
-        const ValueT c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
-        return c0 + (c1 - c0) * u;
+        return blendCell(mC, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]));
     }
 
 private:

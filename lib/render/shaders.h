@@ -27,7 +27,6 @@ inline glm::vec3 shadingNormal(const Vec3s& g)
     return glm::vec3(g[0] * inv, g[1] * inv, g[2] * inv);
 }
 
-/// What every shader of one frame reads: fixed for the frame.
 /// Where the marcher found a sample: the DensityBricks brick of the walk's leaf (-1: none) and
 /// that leaf's origin. A hint: shaders check that the sample's cell lies in that leaf.
 struct SampleSite {
@@ -35,6 +34,7 @@ struct SampleSite {
     Coord origin;
 };
 
+/// What every shader of one frame reads: fixed for the frame.
 struct FrameContext {
     const Scene& scene;
     const RenderOptions& options;
@@ -106,10 +106,7 @@ struct ShadeExaggerated {
         packed.levels<L>(x, y, z, g, site.brick, site.origin);
         for (int i = 0; i < L; ++i) n[i] = shadingNormal(g[i]);
         n0 = n[0];
-        const float a = params.exaggeration;
-        const bool normalizeLight = params.normalizeLight;
-        for (int i = 0; i + 1 < L; ++i) terms[i] = shading::scaleTerm(n[i], n[i + 1], light, a, normalizeLight);
-        terms[L - 1] = shading::baseTerm(n[L - 1], light, params);
+        shading::exaggeratedTerms(n, light, params, terms, L);
         if (focus) { // the point of interest's falloff, folded into the scale terms (so layers hold it)
             const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
             for (int i = 0; i + 1 < L; ++i) terms[i] *= f;

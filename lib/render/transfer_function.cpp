@@ -1,8 +1,8 @@
 #include "render/transfer_function.h"
-#include <cstdio>
 #include "common/error.h"
 #include <nlohmann/json.hpp>
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 
@@ -18,8 +18,7 @@ TransferFunction::TransferFunction(std::vector<ControlPoint> points, std::string
             if (!(std::isfinite(c) && c >= 0.0f && c <= 1.0f))
                 throw UsageError("transfer function '" + mName + "': colour and opacity must lie in [0, 1]");
         // the renderer bakes the function into a float table: every value, and the range, must fit
-        if (!(std::fabs(p.x) <= kMaxValue))
-        {
+        if (!(std::fabs(p.x) <= kMaxValue)) {
             char v[32];
             std::snprintf(v, sizeof v, "%g", p.x);
             throw UsageError("transfer function '" + mName + "': control point value " + v + " is not a number in [-1e30, 1e30]");

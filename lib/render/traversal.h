@@ -61,7 +61,7 @@ public:
     uint64_t jumps() const { return mJumps; }
     /// The density block of the leaf of the last sample next() returned (null without bricks),
     /// and its brick number (-1 without).
-    const float* brick() const { return mBrick; }
+    const float* brick() const { return mBrickNo < 0 ? nullptr : mBricks->block(mBrickNo); }
     int32_t brickNumber() const { return mBrickNo; }
     const openvdb::Coord& leafOrigin() const { return mLeafOrigin; }
 
@@ -73,10 +73,7 @@ private:
         mLeaf = mAcc.probeConstLeaf(ijk);
         if (mLeaf) {
             mLeafOrigin = mLeaf->origin();
-            if (mBricks) {
-                mBrickNo = mBricks->number(mLeafOrigin);
-                mBrick = mBrickNo < 0 ? nullptr : mBricks->block(mBrickNo);
-            }
+            if (mBricks) mBrickNo = mBricks->number(mLeafOrigin);
             return;
         }
         jumpAcross(ijk); // a missing node (the tree holds no active tiles)
@@ -102,7 +99,6 @@ private:
     openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
     const DensityBricks* mBricks;
     const openvdb::MaskTree::LeafNodeType* mLeaf = nullptr;
-    const float* mBrick = nullptr;
     int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;
     openvdb::Vec3d mO, mD, mInv;

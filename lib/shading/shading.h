@@ -88,10 +88,18 @@ inline float baseTerm(const glm::vec3& nb, const glm::vec3& l, const Params& p)
 }
 
 /// The terms of exaggerated shading: c[i] = scale term i (i < levels - 1), c[levels - 1] = base coat.
+/// `levels` (default p.levels) lets a caller with a compile-time count have the loop unrolled.
+inline void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c, int levels)
+{
+    // read once: c may alias p as far as the compiler knows, which would reload them per term
+    const float a = p.exaggeration;
+    const bool normalizeLight = p.normalizeLight;
+    for (int i = 0; i + 1 < levels; ++i) c[i] = scaleTerm(n[i], n[i + 1], l, a, normalizeLight);
+    c[levels - 1] = baseTerm(n[levels - 1], l, p);
+}
 inline void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c)
 {
-    for (int i = 0; i + 1 < p.levels; ++i) c[i] = scaleTerm(n[i], n[i + 1], l, p.exaggeration, p.normalizeLight);
-    c[p.levels - 1] = baseTerm(n[p.levels - 1], l, p);
+    exaggeratedTerms(n, l, p, c, p.levels);
 }
 
 /// The coefficients of the affine combination: shade = offset + sum_j coef[j] c[j] (j over the
