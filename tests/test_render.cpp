@@ -397,8 +397,12 @@ TEST(TransferFunction, TheTableStaysFiniteAtTheEdgesOfFloat)
         for (float v : {-1.0f, 0.0f, 1e-3f, 2e-3f, 1e30f, -INFINITY, INFINITY, NAN}) {
             const auto c = table(v);
             for (float x : c) ASSERT_TRUE(std::isfinite(x)) << gap << " " << v;
-            if (v >= 2e-3f) EXPECT_GT(c[3], 0.0f) << gap << " " << v << ": above the step";
-            if (v <= 0.0f) EXPECT_EQ(c[3], 0.0f) << gap << " " << v << ": below the step";
+            if (v >= 2e-3f) {
+                EXPECT_GT(c[3], 0.0f) << gap << " " << v << ": above the step";
+            }
+            if (v <= 0.0f) {
+                EXPECT_EQ(c[3], 0.0f) << gap << " " << v << ": below the step";
+            }
             (void)table.anyVisible(v, 1.0f);
         }
     }
@@ -553,6 +557,42 @@ TEST(Focus, DetailFadesAwayFromThePointOfInterestAndHoldsAtIt)
     EXPECT_GT(maxDiff(f, all), 1e-2) << "the scene had detail to remove";
 }
 
+TEST(Look, WashoutIsTheShareOfCoveredPixelsAtTheWhitePoint)
+{
+    // A 128 x 128 picture inside a transparent border (which the white background would make
+    // white if it counted). fill(f) sets every covered pixel's linear value.
+    image::Image img;
+    img.width = img.height = 132;
+    img.rgba.assign(size_t(img.width) * img.height * 4, 0.0f);
+    auto fill = [&](auto f) {
+        for (int y = 2; y < img.height - 2; ++y)
+            for (int x = 2; x < img.width - 2; ++x) {
+                float* p = img.rgba.data() + 4 * (size_t(y) * img.width + x);
+                p[0] = p[1] = p[2] = f(x - 2, y - 2);
+                p[3] = 1.0f;
+            }
+    };
+    auto linear = [](float srgb) { return srgb <= 0.04045f ? srgb / 12.92f : std::pow((srgb + 0.055f) / 1.055f, 2.4f); };
+    // the right half flat white, the left a dark ramp: the white half, bar the 3 px blur's
+    // seam (a few columns of 64)
+    fill([&](int x, int) { return x < 64 ? linear(0.1f + 0.4f * float(x) / 64.0f) : 1.0f; });
+    const double half = image::lookStats(img).washout;
+    EXPECT_GT(half, 0.44);
+    EXPECT_LE(half, 0.5);
+    // a smooth gradation from black to white: only the top 2% of its range and the 1% above the
+    // white point
+    fill([&](int x, int y) { return linear(float(x + 128 * y) / float(128 * 128 - 1)); });
+    const double ramp = image::lookStats(img).washout;
+    EXPECT_GT(ramp, 0.02);
+    EXPECT_LT(ramp, 0.05);
+    // thin white crests (every 8th column) on mid grey: detail, not a flat white surface,
+    // although an eighth of the pixels are white
+    fill([&](int x, int) { return x % 8 == 0 ? 1.0f : linear(0.5f); });
+    const double crests = image::lookStats(img).washout;
+    std::printf("washout: half white %.3f, ramp %.3f, crests %.3f\n", half, ramp, crests);
+    EXPECT_LT(crests, 0.05);
+}
+
 TEST(Look, TheDefaultExaggeratedShadingKeepsTheSpheresForm)
 {
     // A smooth surface has no scale terms: its form must come from the base coat, at least as
@@ -566,6 +606,10 @@ TEST(Look, TheDefaultExaggeratedShadingKeepsTheSpheresForm)
     std::printf("sphere form: lit %.3f, exaggerated %.3f\n", a.form, b.form);
     EXPECT_GT(a.form, 0.1) << "lit shows the sphere's form";
     EXPECT_GE(b.form, 0.9 * a.form);
+    // ... by a gradation, not by turning the light-facing side flat white (a base coat at
+    // a_b = 4, the default before docs/LOOK.md's washout measure, turned 0.44 of it white)
+    std::printf("sphere washout: lit %.3f, exaggerated %.3f\n", a.washout, b.washout);
+    EXPECT_LE(b.washout, a.washout + 0.05);
 }
 
 TEST(Sampler, TrilinearAgreesWithOpenVdbBoxSampler)

@@ -90,6 +90,16 @@ LookStats lookStats(const Image& img, const std::array<float, 3>& background)
     auto pct = [&](double q) { return double(covered[size_t(q * double(covered.size() - 1))]); };
     s.form = pct(0.95) - pct(0.05);
     const auto b3 = maskedBlur(y, m, W, H, 3.0);
+    {
+        // at 3 px, so that a thin white crest (detail) does not count and a flat white area does
+        std::vector<float> v;
+        for (size_t i = 0; i < y.size(); ++i)
+            if (m[i] > 0.0f) v.push_back(b3[i]);
+        std::sort(v.begin(), v.end());
+        const float white = v[size_t(0.99 * double(v.size() - 1))];
+        const auto first = std::lower_bound(v.begin(), v.end(), white - 0.02f);
+        s.washout = double(v.end() - first) / double(v.size());
+    }
     s.detail = rms(y, b3, m);
     s.grain = rms(y, maskedBlur(y, m, W, H, 0.7), m);
     std::vector<float> hp2(y.size());

@@ -9,7 +9,10 @@
 //   grain  = RMS of Y' minus its blur at 0.7 px: pixel-scale noise (part of detail);
 //   spread = 10th percentile of the local detail, sqrt(blur_12((Y' - blur_3 Y')^2)): detail
 //            shown *everywhere*, also where a light-facing or turned-away surface saturates (the
-//            failure of toon shading that exaggerated shading exists to avoid).
+//            failure of toon shading that exaggerated shading exists to avoid);
+//   washout = the share of the covered pixels where Y' blurred at 3 px is within 0.02 of its
+//            white point (its 99th percentile): surfaces turned flat white, whose shape no
+//            gradation shows (a thin white crest, blurred, falls below the white point).
 // Thread-safe; pure.
 #pragma once
 #include "image/image.h"
@@ -18,7 +21,7 @@
 namespace exshade::image {
 
 struct LookStats {
-    double form = 0, detail = 0, grain = 0, spread = 0;
+    double form = 0, detail = 0, grain = 0, spread = 0, washout = 0;
     double coverage = 0; ///< covered fraction of the image
 };
 

@@ -3,7 +3,8 @@
 // exaggerated shading over a grid of the parameters that set the look, at 512^2 with the default
 // camera and transfer function, and writes one CSV row per image: the statistics and their ratios
 // to lit shading of the same stack and camera.
-// Usage: bench_look OUT.csv NAME=STACK.vdb[:TF[:AZIMUTH]] [NAME=...] [--quick]
+// Usage: bench_look OUT.csv NAME=STACK.vdb[:TF[:AZIMUTH]] [NAME=...] [--quick] [--only TEXT]
+// --only TEXT keeps the default and the grid's settings whose label contains TEXT (e.g. "ab=1 ").
 // TF is the transfer function for that stack (a preset name or a file, as exshade-render's --tf
 // takes; default auto), AZIMUTH the default camera's orbit angle in degrees (exshade-render's
 // --azimuth; default 0); with either, the stack's path must hold no ':'.
@@ -14,6 +15,7 @@
 #include "image/look.h"
 #include "render/renderer.h"
 #include "stack/stack_file.h"
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -59,6 +61,14 @@ std::vector<Setting> settings(bool quick)
     for (float a : {2.0f, 4.0f})
         for (bool nl : {false, true})
             for (bool ns : {true, false}) out.push_back({a, 1.0f, 1.0f, 1.0f, 0.0f, shading::WeightScheme::Sigma, nl, ns});
+    // a cosine-like base coat (a_b = 1, 1.5) under a strong detail (g = 2, 3): the base coat's
+    // gradation keeps lit's form where a_b = 4 turns light-facing surfaces flat white
+    for (float a : {4.0f, 6.0f, 8.0f})
+        for (float ab : {1.0f, 1.25f, 1.5f})
+            for (float g : {2.0f, 3.0f})
+                for (bool nl : {false, true}) out.push_back({a, ab, 1.0f, g, 0.0f, shading::WeightScheme::Sigma, nl, false});
+    for (float ab : {1.0f, 1.25f})
+        for (bool nl : {false, true}) out.push_back({6.0f, ab, 1.0f, 2.5f, 0.0f, shading::WeightScheme::Sigma, nl, false});
     // the ambient floor, around the default
     for (float amb : {0.1f, 0.2f}) {
         Setting s = out.front();
@@ -73,7 +83,7 @@ void row(std::ofstream& csv, const std::string& volume, const std::string& model
 {
     csv << volume << "," << model << ",\"" << label << "\"," << s.form << "," << s.detail << "," << s.grain << ","
         << s.spread << "," << s.form / lit.form << "," << s.detail / lit.detail << "," << s.grain / std::max(s.detail, 1e-12)
-        << "," << s.spread / std::max(lit.spread, 1e-12) << "," << seconds << "\n";
+        << "," << s.spread / std::max(lit.spread, 1e-12) << "," << s.washout << "," << seconds << "\n";
 }
 
 } // namespace
@@ -84,11 +94,17 @@ int main(int argc, char** argv)
         openvdb::initialize();
         if (argc < 3) throw UsageError("usage: bench_look OUT.csv NAME=STACK.vdb[:TF[:AZIMUTH]] ... [--quick]");
         bool quick = false;
+        std::string only;
         struct Input { std::string name, path, tf; double azimuth; };
         std::vector<Input> inputs;
         for (int i = 2; i < argc; ++i) {
             const std::string a = argv[i];
             if (a == "--quick") { quick = true; continue; }
+            if (a == "--only") {
+                if (++i >= argc) throw UsageError("--only needs a text");
+                only = argv[i];
+                continue;
+            }
             const auto eq = a.find('=');
             if (eq == std::string::npos) throw UsageError("inputs are NAME=STACK.vdb[:TF[:AZIMUTH]], not '" + a + "'");
             std::vector<std::string> parts;
@@ -105,8 +121,12 @@ int main(int argc, char** argv)
             inputs.push_back(in);
         }
         std::ofstream csv(argv[1]);
-        csv << "volume,model,setting,form,detail,grain,spread,form_vs_lit,detail_vs_lit,grain_vs_detail,spread_vs_lit,seconds\n";
-        const auto all = settings(quick);
+        csv << "volume,model,setting,form,detail,grain,spread,form_vs_lit,detail_vs_lit,grain_vs_detail,spread_vs_lit,washout,seconds\n";
+        auto all = settings(quick);
+        if (!only.empty())
+            all.erase(std::remove_if(all.begin() + 1, all.end(),
+                                     [&](const Setting& s) { return s.label().find(only) == std::string::npos; }),
+                      all.end());
         for (const auto& [name, path, tfName, azimuth] : inputs) {
             const auto shared = std::make_shared<const stack::Stack>(stack::readStack(path));
             const auto& st = *shared;

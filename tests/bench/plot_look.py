@@ -28,7 +28,9 @@ def worst(entry):
     grain = max(float(v["grain_vs_detail"]) for v in vs)
     sphere = float(entry["sphere"]["form_vs_lit"]) if "sphere" in entry else float("nan")
     spread = min(float(v["spread_vs_lit"]) for v in vs)
-    return form, detail, grain, sphere, spread
+    # washout above lit's of the same volume (the share of covered pixels at the white point)
+    washout = max(float(v["washout"]) - float(by[("lit", "")][v["volume"]]["washout"]) for v in vs)
+    return form, detail, grain, sphere, spread, washout
 
 pts = []
 for (model, setting), entry in by.items():
@@ -57,13 +59,14 @@ ax.legend(loc="lower right", fontsize=8)
 fig.tight_layout()
 fig.savefig(sys.argv[2], dpi=110)
 
-ok = [p for p in ex if p[2] >= 0.9 and p[3] >= 1.5 and p[4] <= 0.4 and p[5] >= 0.9]
+WASHOUT = 0.1  # at most this much more of the covered image at the white point than lit's
+ok = [p for p in ex if p[2] >= 0.9 and p[3] >= 1.5 and p[4] <= 0.4 and p[5] >= 0.9 and p[7] <= WASHOUT]
 ok.sort(key=lambda p: -p[6])
 out = []
 out.append("Made by `scripts/look.sh` (bench_look, then plot_look.py) from [look.csv](look.csv).\n")
 out.append("## Per volume: lit, toon, the default and the previous default (512x512, default camera and transfer function)\n")
-out.append("| volume | model | form | detail | grain / detail | spread | form / lit | detail / lit | spread / lit |")
-out.append("|---|---|---|---|---|---|---|---|---|")
+out.append("| volume | model | form | detail | grain / detail | spread | washout | form / lit | detail / lit | spread / lit |")
+out.append("|---|---|---|---|---|---|---|---|---|---|")
 old = [k for k in by if k[0] == "exaggerated" and k[1].startswith("a=8 ab=8")]
 for v in real + ["sphere"]:
     for key, name in [(("lit", ""), "lit"), (("toon", "a=4"), "toon a=4"), (("toon", "a=8"), "toon a=8"),
@@ -71,20 +74,21 @@ for v in real + ["sphere"]:
         r = by[key].get(v)
         if not r:
             continue
-        out.append("| %s | %s | %.3f | %.4f | %.2f | %.4f | %.2f | %.2f | %.2f |" % (
-            v, name, float(r["form"]), float(r["detail"]), float(r["grain_vs_detail"]), float(r["spread"]),
+        out.append("| %s | %s | %.3f | %.4f | %.2f | %.4f | %.3f | %.2f | %.2f | %.2f |" % (
+            v, name, float(r["form"]), float(r["detail"]), float(r["grain_vs_detail"]), float(r["spread"]), float(r["washout"]),
             float(r["form_vs_lit"]), float(r["detail_vs_lit"]), float(r["spread_vs_lit"])))
 out.append("\n## Settings that meet every target on every real volume, by worst-case spread\n")
-out.append("Targets: form >= 0.9x lit, detail >= 1.5x lit, grain <= 0.4x its own detail on each of the %d real volumes (%s), "
-           "and form >= 0.9x lit on the sphere. %d of %d settings meet them. Worst case over the real volumes:\n"
-           % (len(real), ", ".join(real), len(ok), len(ex)))
-out.append("| setting | form / lit | detail / lit | grain / detail | spread / lit | sphere form / lit |")
-out.append("|---|---|---|---|---|---|")
+out.append("Targets: form >= 0.9x lit, detail >= 1.5x lit, grain <= 0.4x its own detail and washout at most %.2f above lit's "
+           "on each of the %d real volumes (%s), and form >= 0.9x lit on the sphere. %d of %d settings meet them. "
+           "Worst case over the real volumes:\n" % (WASHOUT, len(real), ", ".join(real), len(ok), len(ex)))
+out.append("| setting | form / lit | detail / lit | grain / detail | spread / lit | washout - lit's | sphere form / lit |")
+out.append("|---|---|---|---|---|---|---|")
 for p in ok:
-    out.append("| %s%s | %.2f | %.2f | %.2f | %.2f | %.2f |" % (p[1], " (**default**)" if p[1] == default else "", p[2], p[3], p[4], p[6], p[5]))
+    out.append("| %s%s | %.2f | %.2f | %.2f | %.2f | %+.3f | %.2f |" % (p[1], " (**default**)" if p[1] == default else "", p[2], p[3], p[4], p[6], p[7], p[5]))
 for p in pts:
     if p[0] == "toon":
-        out.append("| toon %s (for comparison) | %.2f | %.2f | %.2f | %.2f | %.2f |" % (p[1], p[2], p[3], p[4], p[6], p[5]))
-out.append("\nThe default, worst case: form %.2f, detail %.2f, grain %.2f, spread %.2f, sphere form %.2f.\n" % (d[2], d[3], d[4], d[6], d[5]))
+        out.append("| toon %s (for comparison) | %.2f | %.2f | %.2f | %.2f | %+.3f | %.2f |" % (p[1], p[2], p[3], p[4], p[6], p[7], p[5]))
+out.append("\nThe default, worst case: form %.2f, detail %.2f, grain %.2f, spread %.2f, washout %+.3f of lit's, sphere form %.2f.\n"
+           % (d[2], d[3], d[4], d[6], d[7], d[5]))
 open(sys.argv[3], "w").write("\n".join(out) + "\n")
 print("\n".join(out))
