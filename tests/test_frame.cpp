@@ -372,13 +372,19 @@ TEST(SameWorldImage, ReversedVoxelAxesRenderTheSameExaggeratedImage)
     // The smoothing runs separable, masked passes along x, then y, then z, each with a symmetric
     // kernel: a reversal of any axis commutes with that, a permutation of the axes does not (the
     // passes run in another order relative to the world), so only reversals are held here.
+    // Rounding reaches the image through the shade's slope: 1/2 (a_b + g a) against n.l in the
+    // clamp's linear range (12.5 at the defaults a = 8, a_b = 1, g = 3), where lit's is 1/2, so
+    // the tolerance is lit's times (a_b + g a) / 10, at least 1: 2.5 at the defaults, still 70x
+    // below the defect's RMS.
     const auto vs = variants();
     const auto ref = renderVolume(volumeOf(vs[0]), shading::Model::Exaggerated);
+    const shading::Params p;
+    const double scale = std::max(1.0, double(p.baseExaggeration + p.detailGain * p.exaggeration) / 10.0);
     for (const size_t i : {size_t(1), size_t(5)}) {
         const auto d = diff(ref, renderVolume(volumeOf(vs[i]), shading::Model::Exaggerated));
         std::printf("exaggerated %-22s RMS %.2g max %.2g\n", vs[i].name.c_str(), d.rms, d.max);
-        EXPECT_LT(d.rms, kRms) << vs[i].name;
-        EXPECT_LT(d.max, kMax) << vs[i].name;
+        EXPECT_LT(d.rms, kRms * scale) << vs[i].name;
+        EXPECT_LT(d.max, kMax * scale) << vs[i].name;
     }
 }
 

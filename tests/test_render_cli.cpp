@@ -2,6 +2,7 @@
 #include "image/image_io.h"
 #include "io/volume.h"
 #include "io/vdb_write.h"
+#include "shading/shading.h"
 #include "stack/stack_file.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
@@ -165,7 +166,7 @@ TEST(RenderCli, HelpListsEveryShadingOptionWithItsDefault)
                             "--base-weight", "--base-exaggeration", "--light-projection", "--combine", "--focus",
                             "--focus-radius", "--ambient", "--layers", "--light"})
         EXPECT_NE(log.find(opt), std::string::npos) << opt;
-    EXPECT_NE(log.find("(default: unit)"), std::string::npos) << log;
+    EXPECT_NE(log.find(shading::Params{}.normalizeLight ? "(default: unit)" : "(default: raw)"), std::string::npos) << log;
     EXPECT_NE(log.find("(default: clamp)"), std::string::npos) << log;
 }
 

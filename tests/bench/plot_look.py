@@ -64,13 +64,17 @@ ok = [p for p in ex if p[2] >= 0.9 and p[3] >= 1.5 and p[4] <= 0.4 and p[5] >= 0
 ok.sort(key=lambda p: -p[6])
 out = []
 out.append("Made by `scripts/look.sh` (bench_look, then plot_look.py) from [look.csv](look.csv).\n")
-out.append("## Per volume: lit, toon, the default and the previous default (512x512, default camera and transfer function)\n")
+out.append("## Per volume: lit, toon, the default and the two earlier defaults (512x512, default camera and transfer function)\n")
 out.append("| volume | model | form | detail | grain / detail | spread | washout | form / lit | detail / lit | spread / lit |")
 out.append("|---|---|---|---|---|---|---|---|---|---|")
-old = [k for k in by if k[0] == "exaggerated" and k[1].startswith("a=8 ab=8")]
+# the two earlier defaults: the first (a = a_b = 8, the mean of all terms) and the second (a_b = 4,
+# which turned light-facing surfaces flat white: the washout statistic's reason)
+old = [(k, "exaggerated (first default)") for k in by if k[0] == "exaggerated" and k[1].startswith("a=8 ab=8")]
+old += [(k, "exaggerated (second default)") for k in by
+        if k[0] == "exaggerated" and k[1] == "a=4 ab=4 kb=1 g=2 amb=0 sigma unit-light clamp" and k[1] != default]
 for v in real + ["sphere"]:
     for key, name in [(("lit", ""), "lit"), (("toon", "a=4"), "toon a=4"), (("toon", "a=8"), "toon a=8"),
-                      (("exaggerated", default), "exaggerated (default)")] + [(k, "exaggerated (previous default)") for k in old]:
+                      (("exaggerated", default), "exaggerated (default)")] + old:
         r = by[key].get(v)
         if not r:
             continue
