@@ -102,7 +102,7 @@ figure estimators.png "Exaggerated shading with gradients from central differenc
 render ch2bet exaggeration-2.png --exaggeration 2
 render ch2bet exaggeration-8.png --exaggeration 8
 mosaic exaggeration.png 2 exaggeration-2.png exaggeration-8.png
-figure exaggeration.png "Exaggerated shading at a = 2 (left) and a = 8 (right)"
+figure exaggeration.png "Exaggerated shading at a = 2 (left) and a = 8 (right, the default)"
 
 # 6. lit against exaggerated on each real volume
 prep ch2-head $T/ch2.nii.gz
@@ -119,7 +119,7 @@ fi
 prep ct-head out/look/ct-head.raw --dims 256,256,108 --type i16 --spacing 0.9570312,0.9570312,1.5 --up 0,0,1
 for v in ch2bet ch2better ch2-head inia19 unc-head itk-t1 ct-head; do
   render $v real-$v-lit.png --shading lit
-  render $v real-$v-toon.png --shading toon
+  render $v real-$v-toon.png --shading toon --exaggeration 4
   render $v real-$v-exaggerated.png
   mosaic real-$v.png 3 real-$v-lit.png real-$v-toon.png real-$v-exaggerated.png
   note=""; [[ $v == ct-head ]] && note="; auto picks the ct-bone transfer function for Hounsfield units"
@@ -127,14 +127,23 @@ for v in ch2bet ch2better ch2-head inia19 unc-head itk-t1 ct-head; do
 done
 # the CT from the front left, where its headrest hides less of the skull, and with ct-soft
 render ct-head real-ct-head-oblique-lit.png --shading lit --azimuth -45
-render ct-head real-ct-head-oblique-toon.png --shading toon --azimuth -45
+render ct-head real-ct-head-oblique-toon.png --shading toon --exaggeration 4 --azimuth -45
 render ct-head real-ct-head-oblique-exaggerated.png --azimuth -45
 mosaic real-ct-head-oblique.png 3 real-ct-head-oblique-lit.png real-ct-head-oblique-toon.png real-ct-head-oblique-exaggerated.png
 figure real-ct-head-oblique.png "ct-head at --azimuth -45: lit, toon (a = 4) and exaggerated (defaults otherwise)"
 render ct-head real-ct-head-soft-lit.png --shading lit --tf ct-soft
-render ct-head real-ct-head-soft-toon.png --shading toon --tf ct-soft
+render ct-head real-ct-head-soft-toon.png --shading toon --exaggeration 4 --tf ct-soft
 render ct-head real-ct-head-soft-exaggerated.png --tf ct-soft
 mosaic real-ct-head-soft.png 3 real-ct-head-soft-lit.png real-ct-head-soft-toon.png real-ct-head-soft-exaggerated.png
 figure real-ct-head-soft.png "ct-head with --tf ct-soft: lit, toon (a = 4) and exaggerated (defaults otherwise)"
+# 7. washout: the earlier default's base coat (a_b = 4) turned light-facing surfaces flat white
+for v in inia19 ct-head; do
+  render $v washout-$v-lit.png --shading lit
+  render $v washout-$v-earlier.png --exaggeration 4 --base-exaggeration 4 --detail 2 --light-projection unit
+  render $v washout-$v-default.png
+done
+mosaic washout.png 6 washout-inia19-lit.png washout-inia19-earlier.png washout-inia19-default.png \
+  washout-ct-head-lit.png washout-ct-head-earlier.png washout-ct-head-default.png
+figure washout.png "INIA19 and the head CT: lit, the earlier default (a = 4, a_b = 4, g = 2, unit light: the light-facing surfaces flat white, docs/LOOK.md's washout) and the default (a = 8, a_b = 1, g = 3, raw light)"
 mv "$MD.tmp" "$MD"
 echo "wrote $MD and docs/gallery/"

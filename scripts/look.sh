@@ -6,7 +6,7 @@
 # `--quick`: the defaults only. The CT head is measured three times: with ct-bone at the default
 # camera and at azimuth -45 (its headrest hides the back of the skull from the side), and with
 # ct-soft (NAME=STACK:TF:AZIMUTH, tests/bench/bench_look.cpp).
-# Takes about 12 minutes on 2 cores (3 with --quick).
+# Takes about 15 minutes on 2 cores (3 with --quick).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh

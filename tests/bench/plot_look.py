@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Charts the look benchmark (bench_look's CSV): for every exaggerated setting, its worst case over
-the real volumes -- form against lit's (x) and detail against lit's (y) -- with the target region
-(form >= 0.9x, detail >= 1.5x) and the default marked; toon shading for comparison. Prints the
+the real volumes -- form against lit's (x) and detail against lit's (y), coloured by washout above
+lit's, ringed where grain exceeds 0.4 of detail -- with the target region (form >= 0.9x, detail
+>= 1.5x) and the default marked; toon shading for comparison. Prints the
 settings that meet every target on every volume, best first by their worst detail ratio.
 Also writes a Markdown summary: per volume, lit, toon, the default and the old default.
 Usage: plot_look.py LOOK.csv OUT.png OUT-SUMMARY (scripts/look.sh: docs/look/SUMMARY.md)"""
@@ -40,9 +41,12 @@ for (model, setting), entry in by.items():
 
 fig, ax = plt.subplots(figsize=(7.5, 5.5))
 ex = [p for p in pts if p[0] == "exaggerated"]
-sc = ax.scatter([p[2] for p in ex], [p[3] for p in ex], c=[p[4] for p in ex], cmap="viridis_r", s=14,
-                vmin=0, vmax=0.8, label="exaggerated settings")
-plt.colorbar(sc, label="grain / detail (worst volume)")
+sc = ax.scatter([p[2] for p in ex], [p[3] for p in ex], c=[p[7] for p in ex], cmap="viridis_r", s=14,
+                vmin=0, vmax=0.5, label="exaggerated settings")
+plt.colorbar(sc, label="washout above lit's (worst volume; target <= 0.1)")
+bad = [p for p in ex if p[4] > 0.4]
+ax.scatter([p[2] for p in bad], [p[3] for p in bad], facecolors="none", edgecolors="red", s=40, lw=0.7,
+           label="grain / detail > 0.4")
 for p in pts:
     if p[0] == "toon":
         ax.scatter(p[2], p[3], marker="s", color="tab:red", s=30)
