@@ -18,6 +18,6 @@ exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepar
                 DEPS exshade_classify exshade_gradient)
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
 exshade_library(image SOURCES image/image_io.cpp image/look.cpp DEPS exshade_io OpenEXR::OpenEXR PNG::PNG)
-exshade_library(render SOURCES render/transfer_function.cpp render/camera.cpp render/occupancy.cpp render/density_bricks.cpp render/normal_pack.cpp
+exshade_library(render SOURCES render/transfer_function.cpp render/camera.cpp render/occupancy.cpp render/density_bricks.cpp render/leaf_map.cpp render/normal_pack.cpp
                                render/renderer.cpp
                 DEPS exshade_shading exshade_stack exshade_image nlohmann_json::nlohmann_json)

@@ -2,6 +2,7 @@
 // the occupancy tree (render/occupancy.h), the lattice walk over it (render/traversal.h) and the
 // normal pack (render/normal_pack.h) and the density bricks (render/density_bricks.h).
 #include "render/density_bricks.h"
+#include "render/leaf_map.h"
 #include "render/normal_pack.h"
 #include "render/occupancy.h"
 #include "render/transfer_function.h"
@@ -53,9 +54,13 @@ std::vector<int64_t> bruteForce(const MaskTree& t, const Vec3d& o, const Vec3d& 
 
 TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
 {
-    for (uint32_t seed : {1u, 2u, 3u}) {
+    // through the tree, and through a LeafMap of it (whose coarse blocks jump 32^3 at a time)
+    for (uint32_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+        const bool withMap = seed > 3;
         const auto mask = clusteredMask(seed);
-        render::LatticeWalk walk(*mask);
+        const render::LeafMap map = withMap ? render::LeafMap(*mask, render::DensityBricks()) : render::LeafMap();
+        ASSERT_EQ(map.empty(), !withMap) << "the clustered mask's leaf box fits the map";
+        render::LatticeWalk walk(*mask, nullptr, &map);
         std::mt19937 rng(seed * 77);
         std::uniform_real_distribution<double> u(-1.0, 1.0), pos(-200.0, 200.0), step(0.05, 2.0);
         uint64_t samples = 0, visited = 0, probes = 0;
@@ -77,7 +82,7 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
                 const Vec3d q = o + (double(k) * dt) * d;
                 ASSERT_EQ(p, q) << "the point returned is the lattice point itself";
             }
-            ASSERT_EQ(got, want) << "seed " << seed << " ray " << r << " dt " << dt;
+            ASSERT_EQ(got, want) << "seed " << seed << " ray " << r << " dt " << dt << (withMap ? " (map)" : "");
             samples += uint64_t(k1 - k0 + 1);
             visited += got.size();
         }
@@ -252,6 +257,36 @@ TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)
         }
     }
     EXPECT_GT(samples, collected.count() * 100);
+    // a LeafMap numbers every leaf as the bricks do, and a walk through it reports the brick of the
+    // leaf each sample lies in
+    const render::LeafMap map(occ->tree(), collected);
+    ASSERT_FALSE(map.empty());
+    for (auto it = occ->tree().cbeginLeaf(); it; ++it) {
+        const int32_t i = map.slot(it->origin().offsetBy(3, 5, 7));
+        ASSERT_EQ(i, collected.number(it->origin()));
+        ASSERT_EQ(map.leaf(i), &*it);
+    }
+    EXPECT_EQ(map.slot(Coord(8000, 0, 0)), -1);
+    {
+        render::LatticeWalk walk(occ->tree(), &collected, &map);
+        std::mt19937 rr(9);
+        std::uniform_real_distribution<double> uu(-1.0, 1.0);
+        size_t checked = 0;
+        for (int r = 0; r < 200; ++r) {
+            Vec3d dir(uu(rr), uu(rr), uu(rr));
+            if (dir.length() < 1e-3) continue;
+            dir.normalize();
+            walk.begin(Vec3d(20.0) - 60.0 * dir, dir, 0.4, 0, 400);
+            int64_t k;
+            Vec3d p;
+            while (walk.next(k, p)) {
+                ASSERT_EQ(walk.brickNumber(), collected.number(walk.leafOrigin()));
+                ASSERT_EQ(walk.leafOrigin(), Coord(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2]))) & ~7);
+                ++checked;
+            }
+        }
+        EXPECT_GT(checked, 100u);
+    }
     // a cell outside the leaf is refused, not read past the block
     float v = 0.0f;
     const Coord o = occ->tree().cbeginLeaf()->origin();

@@ -44,7 +44,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     Trilinear<FloatGrid> dens(density);
     S shade(f);
     const int nterms = Layers ? shade.termCount() : 0;
-    LatticeWalk walk(scene.occupancy().tree(), &scene.bricks());
+    LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap());
     float terms[shading::kMaxLevels];
     for (int ti = r.begin(); ti != r.end(); ++ti) {
         const int x0 = (ti % tilesX) * tile, y0 = (ti / tilesX) * tile;

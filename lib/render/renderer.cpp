@@ -76,6 +76,7 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
         if (mBricks.empty() && !overflowed && mOcc->tree().leafCount() > 0) // the background shows: none gathered
             mBricks = DensityBricks(d, mOcc->tree(), kBrickBytes);
     }
+    mLeafMap = LeafMap(mOcc->tree(), mBricks);
     // rays are clipped to the density's box and to the cells that can be visible: a sample p
     // with floor(p) outside the occupancy's box has zero opacity, with skipping or without
     const CoordBBox ob = mOcc->evalActiveVoxelBoundingBox();

@@ -15,6 +15,7 @@
 #include "image/image.h"
 #include "render/camera.h"
 #include "render/density_bricks.h"
+#include "render/leaf_map.h"
 #include "render/normal_pack.h"
 #include "render/sampler.h"
 #include "render/transfer_function.h"
@@ -70,6 +71,8 @@ public:
     const openvdb::MaskGrid& occupancy() const { return *mOcc; }
     /// The density around each occupancy leaf, for the skipping marcher (empty if too large).
     const DensityBricks& bricks() const { return mBricks; }
+    /// The occupancy's leaves as a dense index, numbered as the bricks (empty if too wide).
+    const LeafMap& leafMap() const { return mLeafMap; }
     const TransferTable& table() const { return mTable; }
     const NormalPack& normals() const { return mPack; }
     /// The world bounds the default camera frames: the normal set's (visible voxels + 1).
@@ -90,6 +93,7 @@ private:
     TransferTable mTable;
     openvdb::MaskGrid::Ptr mOcc;
     DensityBricks mBricks;
+    LeafMap mLeafMap;
     NormalPack mPack;
     openvdb::BBoxd mIndexBox, mMarchBox;
     bool mVisible = true;

@@ -7,12 +7,16 @@
 // leaf a sample costs one bit test (the leaf is kept, not looked up again); a sample that leaves
 // it probes the tree once, and when it lands in a missing node of any level (8^3, 128^3,
 // 4096^3) the walk jumps to the last lattice point safely inside that node in one step. The tree
-// must hold no active tiles (buildOccupancy guarantees it). One walker per thread (it owns an
-// accessor); begin() starts a ray.
+// must hold no active tiles (buildOccupancy guarantees it). With a LeafMap of the same tree (and
+// bricks), entering a leaf reads the map instead of the tree, and a missing leaf is jumped as its
+// 8^3 node, or as its 32^3 block when the map's coarse level has no leaf there: the same samples,
+// fewer instructions. One walker per thread (it owns an accessor); begin() starts a ray.
 #pragma once
 #include "render/density_bricks.h"
+#include "render/leaf_map.h"
 #include "render/sampler.h"
 #include <openvdb/openvdb.h>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -21,8 +25,11 @@ namespace exshade::render {
 class LatticeWalk {
 public:
     /// With `bricks` (built for this occupancy, not empty), brick() is the current leaf's block.
-    explicit LatticeWalk(const openvdb::MaskTree& occupancy, const DensityBricks* bricks = nullptr)
-        : mAcc(occupancy), mBricks(bricks && !bricks->empty() ? bricks : nullptr)
+    /// With `map` (built from this occupancy and these bricks, not empty), leaves are found through it.
+    explicit LatticeWalk(const openvdb::MaskTree& occupancy, const DensityBricks* bricks = nullptr,
+                         const LeafMap* map = nullptr)
+        : mAcc(occupancy), mBricks(bricks && !bricks->empty() ? bricks : nullptr),
+          mMap(map && !map->empty() ? map : nullptr)
     {
     }
 
@@ -70,6 +77,20 @@ private:
     /// jump across it (mK moves past the node's last lattice point), else make its leaf current.
     EXSHADE_NOINLINE void enterLeaf(const openvdb::Coord& ijk)
     {
+        if (mMap) {
+            const int32_t i = mMap->slot(ijk);
+            if (i >= 0) {
+                mLeaf = mMap->leaf(i);
+                mLeafOrigin = mLeaf->origin();
+                if (mBricks) mBrickNo = i; // the map numbers leaves as the bricks do
+                return;
+            }
+            mLeaf = nullptr;
+            // an empty 32^3 block may lie in a larger missing node (wide, sparse scenes): ask the tree then
+            jumpNode(ijk, mMap->coarseEmpty(ijk) ? std::max(32, treeNodeSide(ijk)) : 8);
+            ++mK;
+            return;
+        }
         mLeaf = mAcc.probeConstLeaf(ijk);
         if (mLeaf) {
             mLeafOrigin = mLeaf->origin();
@@ -80,10 +101,18 @@ private:
         ++mK;
     }
 
-    void jumpAcross(const openvdb::Coord& ijk)
+    void jumpAcross(const openvdb::Coord& ijk) { jumpNode(ijk, treeNodeSide(ijk)); }
+
+    /// The side of the tree's deepest node holding ijk (8 for a missing leaf in a present node).
+    int treeNodeSide(const openvdb::Coord& ijk)
     {
         static constexpr int kDims[5] = {4096, 4096, 128, 8, 1}; // by getValueDepth + 1
-        const int D = kDims[mAcc.getValueDepth(ijk) + 1];
+        return kDims[mAcc.getValueDepth(ijk) + 1];
+    }
+
+    /// Moves mK to the last lattice point inside the empty, D-aligned cube holding ijk.
+    void jumpNode(const openvdb::Coord& ijk, int D)
+    {
         double te = INFINITY; // where the ray leaves the empty node
         for (int a = 0; a < 3; ++a) {
             const double c0 = double(ijk[a] & ~(D - 1));
@@ -98,6 +127,7 @@ private:
 
     openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
     const DensityBricks* mBricks;
+    const LeafMap* mMap;
     const openvdb::MaskTree::LeafNodeType* mLeaf = nullptr;
     int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;

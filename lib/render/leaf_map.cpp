@@ -1,0 +1,57 @@
+#include "render/leaf_map.h"
+#include <algorithm>
+#include <limits>
+
+namespace exshade::render {
+
+LeafMap::LeafMap(const openvdb::MaskTree& occupancy, const DensityBricks& bricks)
+{
+    std::vector<const Leaf*> leaves;
+    if (!bricks.empty()) { // number as the bricks do: brick i is leaf i
+        leaves.resize(bricks.count());
+        for (size_t i = 0; i < bricks.count(); ++i) {
+            leaves[i] = occupancy.probeConstLeaf(bricks.origin(int32_t(i)));
+            if (!leaves[i]) return; // bricks of another tree: leave the map unbuilt
+        }
+        if (leaves.size() != occupancy.leafCount()) return;
+    } else {
+        for (auto it = occupancy.cbeginLeaf(); it; ++it) leaves.push_back(&*it);
+    }
+    if (leaves.empty() || leaves.size() > size_t(std::numeric_limits<int32_t>::max())) return;
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = std::numeric_limits<int>::max();
+        hi[a] = std::numeric_limits<int>::min();
+    }
+    for (const Leaf* l : leaves)
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], l->origin()[a] >> 3);
+            hi[a] = std::max(hi[a], l->origin()[a] >> 3);
+        }
+    size_t slots = 1;
+    unsigned dim[3];
+    for (int a = 0; a < 3; ++a) {
+        dim[a] = unsigned(int64_t(hi[a]) - lo[a] + 1);
+        slots *= dim[a];
+        if (slots > kMaxSlots) return; // too wide a box: the walk probes the tree
+    }
+    mSlots.assign(slots, -1);
+    for (int a = 0; a < 3; ++a) {
+        mLo[a] = lo[a];
+        mDim[a] = dim[a];
+        mCoarseLo[a] = lo[a] >> 2; // 32^3 blocks: 4 leaves a side, absolute
+        mCoarseDim[a] = unsigned((hi[a] >> 2) - mCoarseLo[a] + 1);
+    }
+    mCoarse.assign(size_t(mCoarseDim[0]) * mCoarseDim[1] * mCoarseDim[2], 0);
+    for (size_t i = 0; i < leaves.size(); ++i) {
+        const openvdb::Coord& o = leaves[i]->origin();
+        const size_t x = size_t((o[0] >> 3) - mLo[0]), y = size_t((o[1] >> 3) - mLo[1]), z = size_t((o[2] >> 3) - mLo[2]);
+        mSlots[(x * mDim[1] + y) * mDim[2] + z] = int32_t(i);
+        const size_t cx = size_t((o[0] >> 5) - mCoarseLo[0]), cy = size_t((o[1] >> 5) - mCoarseLo[1]),
+                     cz = size_t((o[2] >> 5) - mCoarseLo[2]);
+        mCoarse[(cx * mCoarseDim[1] + cy) * mCoarseDim[2] + cz] = 1;
+    }
+    mLeaves = std::move(leaves);
+}
+
+} // namespace exshade::render
