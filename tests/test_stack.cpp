@@ -160,6 +160,62 @@ TEST(Levels, AnisotropicVoxelsAreSmoothedIsotropicallyInWorldSpace)
     }
 }
 
+TEST(Levels, TheDirectGaussianKeepsASpheresLevelsRadialWhereTheCascadesSparseTapsDoNot)
+{
+    // A shell of radial unit normals (radius 0.35 to 0.85 of [-1, 1]^3 at 64^3). Smoothed, every
+    // level stays radial but for the mask's voxel steps; the difference between consecutive levels,
+    // which exaggerated shading's scale terms amplify (a g = 24 at the defaults), is the error.
+    // The cascade's coarse steps read taps 2 and 4 voxels apart and leave an axis-aligned pattern
+    // there (docs/LOOK.md, the sphere's mottling); every tap (gaussian-direct) does not.
+    const int N = 64;
+    const double h = 2.0 / (N - 1);
+    auto g = openvdb::Vec3SGrid::create(Vec3s(0.0f));
+    g->setTransform(openvdb::math::Transform::createLinearTransform(openvdb::Mat4d(
+        h, 0.0, 0.0, 0.0, 0.0, h, 0.0, 0.0, 0.0, 0.0, h, 0.0, -1.0, -1.0, -1.0, 1.0)));
+    auto acc = g->getAccessor();
+    for (int k = 0; k < N; ++k)
+        for (int j = 0; j < N; ++j)
+            for (int i = 0; i < N; ++i) {
+                const Vec3d w = g->indexToWorld(Vec3d(i, j, k));
+                if (w.length() < 0.35 || w.length() > 0.85) continue;
+                acc.setValue(openvdb::Coord(i, j, k), Vec3s(w / w.length()));
+            }
+    auto err = [&](stack::Filter f, double& fromRadial, double& between, double& spread) {
+        stack::SmoothOptions o;
+        o.filter = f;
+        o.levels = 4;
+        o.scale = h;
+        const auto L = stack::buildLevels(g->deepCopy(), nullptr, o);
+        auto a2 = L[2]->getConstAccessor(), a3 = L[3]->getConstAccessor();
+        double s1 = 0, s2 = 0, q2 = 0;
+        size_t n = 0;
+        for (auto it = L[3]->cbeginValueOn(); it; ++it) {
+            const Vec3d w = L[3]->indexToWorld(it.getCoord());
+            if (w.length() < 0.55 || w.length() > 0.65) continue; // mid-shell, away from the mask's faces
+            const Vec3s n3 = a3.getValue(it.getCoord()), n2 = a2.getValue(it.getCoord());
+            const Vec3s r(w / w.length());
+            s1 += std::acos(std::clamp(double(n3.dot(r)), -1.0, 1.0));
+            const double b = std::acos(std::clamp(double(n3.dot(n2)), -1.0, 1.0));
+            s2 += b;
+            q2 += b * b;
+            ++n;
+        }
+        ASSERT_GT(n, 5000u);
+        fromRadial = s1 / double(n) * 180.0 / M_PI;
+        between = s2 / double(n) * 180.0 / M_PI;
+        spread = std::sqrt(std::max(0.0, q2 / double(n) - (s2 / double(n)) * (s2 / double(n)))) * 180.0 / M_PI;
+    };
+    double cr = 0, cb = 0, cs = 0, dr = 0, db = 0, ds = 0;
+    err(stack::Filter::Gaussian, cr, cb, cs);
+    err(stack::Filter::GaussianDirect, dr, db, ds);
+    std::printf("level 3 from radial: cascade %.4f deg, direct %.4f deg; level 2 to 3: cascade %.4f (sd %.4f), "
+                "direct %.4f (sd %.4f) deg\n", cr, dr, cb, cs, db, ds);
+    // measured: about 0.7x on each (docs/LOOK.md); the part left is the mask's voxel steps
+    EXPECT_LT(db, 0.8 * cb) << "every tap: consecutive levels of a sphere agree more closely";
+    EXPECT_LT(ds, 0.8 * cs) << "... and vary less from voxel to voxel";
+    EXPECT_LT(dr, 0.8 * cr) << "every tap: the coarsest level stays closer to radial";
+}
+
 TEST(Levels, APlaneKeepsItsNormalAtEveryLevelForBothFilters)
 {
     // rho = 0.5 + 0.5 y: all normals are +y; smoothing must not move them (n_i = n_{i+1}).

@@ -2,16 +2,19 @@
 #include "common/error.h"
 #include "common/names.h"
 #include <openvdb/tree/LeafManager.h>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <optional>
+#include <vector>
 
 namespace exshade::stack {
 
 using namespace openvdb;
 
 namespace {
-constexpr NameTable<Filter, 2> kFilters{{{Filter::Gaussian, "gaussian"}, {Filter::Bilateral, "bilateral"}}};
+constexpr NameTable<Filter, 3> kFilters{
+    {{Filter::Gaussian, "gaussian"}, {Filter::Bilateral, "bilateral"}, {Filter::GaussianDirect, "gaussian-direct"}}};
 } // namespace
 
 Filter parseFilter(const std::string& name) { return parseName(kFilters, name, "--filter", "filter"); }
@@ -64,6 +67,39 @@ Vec3SGrid::Ptr emptyLike(const Vec3SGrid& in)
 {
     auto out = in.deepCopy();
     out->setVectorType(VEC_COVARIANT_NORMALIZE);
+    return out;
+}
+
+/// One separable Gaussian pass along `axis` with every tap: sigma in voxels, out to 3 sigma but
+/// no farther than `extent` voxels (no active neighbour lies beyond the active box); masked, with
+/// the facing guard, like gaussianPass.
+Vec3SGrid::Ptr directPass(const Vec3SGrid& in, int axis, double sigma, int extent)
+{
+    const int R = std::max(1, std::min(int(std::ceil(3.0 * sigma)), std::max(1, extent)));
+    std::vector<float> w(size_t(2 * R + 1));
+    for (int d = -R; d <= R; ++d) w[size_t(d + R)] = float(std::exp(-0.5 * d * d / (sigma * sigma)));
+    auto out = emptyLike(in);
+    tree::LeafManager<Vec3STree> leaves(out->tree());
+    leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
+        auto acc = in.getConstAccessor();
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Coord c = it.getCoord();
+            const Vec3s n = acc.getValue(c);
+            Vec3s sum(0.0f);
+            float wsum = 0.0f;
+            for (int d = -R; d <= R; ++d) {
+                Coord p = c;
+                p[axis] += d;
+                Vec3s m;
+                if (!acc.probeValue(p, m)) continue;
+                if (m.dot(n) <= 0.0f && !(n == Vec3s(0.0f))) continue;
+                if (m == Vec3s(0.0f)) continue;
+                sum += w[size_t(d + R)] * m;
+                wsum += w[size_t(d + R)];
+            }
+            it.setValue(wsum > 0.0f ? sum / wsum : n);
+        }
+    });
     return out;
 }
 
@@ -242,10 +278,20 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
 Vec3SGrid::Ptr smoothLevel(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, const AxisKernel& k)
 {
     if (o.filter == Filter::Bilateral) return bilateral(in, density, o, k);
-    auto x = gaussianPass(in, 0, k.stride[0], spatialWeights(k.sigma[0]));
-    auto y = gaussianPass(*x, 1, k.stride[1], spatialWeights(k.sigma[1]));
-    x.reset();
-    auto z = gaussianPass(*y, 2, k.stride[2], spatialWeights(k.sigma[2]));
+    Vec3SGrid::Ptr x, y, z;
+    if (o.filter == Filter::GaussianDirect) {
+        const CoordBBox box = in.evalActiveVoxelBoundingBox();
+        auto pass = [&](const Vec3SGrid& g, int a) { return directPass(g, a, k.sigma[a] * k.stride[a], box.dim()[a]); };
+        x = pass(in, 0);
+        y = pass(*x, 1);
+        x.reset();
+        z = pass(*y, 2);
+    } else {
+        x = gaussianPass(in, 0, k.stride[0], spatialWeights(k.sigma[0]));
+        y = gaussianPass(*x, 1, k.stride[1], spatialWeights(k.sigma[1]));
+        x.reset();
+        z = gaussianPass(*y, 2, k.stride[2], spatialWeights(k.sigma[2]));
+    }
     // renormalize, with the fallback to the input normal where the mean cancelled
     tree::LeafManager<Vec3STree> leaves(z->tree());
     leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {

@@ -12,6 +12,10 @@
 // dropped (Rusinkiewicz's guard for thin sheets). Each level is renormalized; where the weighted
 // sum cancels (|sum| < 1e-3 of the total weight) the level keeps level i's normal; zero normals
 // (no information) contribute nothing. Never NaN. Thread-safe: reads only its inputs.
+// `gaussian-direct` is the same cascade with every tap (stride 1, out to 3 sigma, at most the
+// active box's extent): cost grows with sigma, and it has none of the sparse taps' departures
+// from a Gaussian, which exaggerated shading's gain makes visible as a grid-aligned mottling on
+// smooth surfaces (docs/LOOK.md).
 #pragma once
 #include <openvdb/openvdb.h>
 #include <array>
@@ -24,10 +28,10 @@ namespace exshade::stack {
 /// The most normal levels a stack holds (level 0, the gradient, included).
 inline constexpr int kMaxLevels = 8;
 
-enum class Filter { Gaussian, Bilateral };
-Filter parseFilter(const std::string& name); ///< "gaussian" | "bilateral"; UsageError
+enum class Filter { Gaussian, Bilateral, GaussianDirect };
+Filter parseFilter(const std::string& name); ///< "gaussian" | "bilateral" | "gaussian-direct"; UsageError
 std::string filterName(Filter f);
-std::string filterNames(); ///< "gaussian|bilateral", for --help
+std::string filterNames(); ///< "gaussian|bilateral|gaussian-direct", for --help
 
 struct SmoothOptions {
     Filter filter = Filter::Bilateral;
