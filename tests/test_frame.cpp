@@ -372,14 +372,16 @@ TEST(SameWorldImage, ReversedVoxelAxesRenderTheSameExaggeratedImage)
     // The smoothing runs separable, masked passes along x, then y, then z, each with a symmetric
     // kernel: a reversal of any axis commutes with that, a permutation of the axes does not (the
     // passes run in another order relative to the world), so only reversals are held here.
-    // Rounding reaches the image through the shade's slope: 1/2 (a_b + g a) against n.l in the
-    // clamp's linear range (12.5 at the defaults a = 8, a_b = 1, g = 3), where lit's is 1/2, so
-    // the tolerance is lit's times (a_b + g a) / 10, at least 1: 2.5 at the defaults, still 70x
+    // The exaggerated image differs more than lit's (RMS ~1e-4 against ~1e-8): rounding in the
+    // smoothing (the taps' summation order reverses with the axis) moves the levels' normals, and
+    // the terms amplify that in proportion to the shade's slope, 1/2 (a_b + g a) in the clamp's
+    // linear range. kRms and kMax were set when that slope was 6 (a = 4, a_b = 4, g = 2); they
+    // scale with it: 12.5 at the defaults a = 8, a_b = 1, g = 3, a factor 2.08 -- still over 100x
     // below the defect's RMS.
     const auto vs = variants();
     const auto ref = renderVolume(volumeOf(vs[0]), shading::Model::Exaggerated);
     const shading::Params p;
-    const double scale = std::max(1.0, double(p.baseExaggeration + p.detailGain * p.exaggeration) / 10.0);
+    const double scale = std::max(1.0, 0.5 * double(p.baseExaggeration + p.detailGain * p.exaggeration) / 6.0);
     for (const size_t i : {size_t(1), size_t(5)}) {
         const auto d = diff(ref, renderVolume(volumeOf(vs[i]), shading::Model::Exaggerated));
         std::printf("exaggerated %-22s RMS %.2g max %.2g\n", vs[i].name.c_str(), d.rms, d.max);

@@ -91,7 +91,7 @@ LookStats lookStats(const Image& img, const std::array<float, 3>& background)
     s.form = pct(0.95) - pct(0.05);
     const auto b3 = maskedBlur(y, m, W, H, 3.0);
     {
-        // at 3 px, so that a thin white crest (detail) does not count and a flat white area does
+        // at 3 px, so that a lone thin white crest (detail) falls below a flat white area's level
         std::vector<float> v;
         for (size_t i = 0; i < y.size(); ++i)
             if (m[i] > 0.0f) v.push_back(b3[i]);

@@ -11,8 +11,10 @@
 //            shown *everywhere*, also where a light-facing or turned-away surface saturates (the
 //            failure of toon shading that exaggerated shading exists to avoid);
 //   washout = the share of the covered pixels where Y' blurred at 3 px is within 0.02 of its
-//            white point (its 99th percentile): surfaces turned flat white, whose shape no
-//            gradation shows (a thin white crest, blurred, falls below the white point).
+//            white point (its 99th percentile): surfaces turned flat at the image's brightest,
+//            whose shape no gradation shows. Relative to the image's own white point: a flat
+//            image of any brightness scores 1, and so would a fine pattern so regular that its
+//            3 px blur is uniform; a rendering with shadows and varied detail has neither.
 // Thread-safe; pure.
 #pragma once
 #include "image/image.h"

@@ -75,7 +75,8 @@ Vec3SGrid::Ptr emptyLike(const Vec3SGrid& in)
 /// the facing guard, like gaussianPass.
 Vec3SGrid::Ptr directPass(const Vec3SGrid& in, int axis, double sigma, int extent)
 {
-    const int R = std::max(1, std::min(int(std::ceil(3.0 * sigma)), std::max(1, extent)));
+    // bounded in double first: a sigma far beyond any grid must not overflow the int
+    const int R = int(std::clamp(std::ceil(3.0 * sigma), 1.0, double(std::clamp(extent, 1, 1 << 24))));
     std::vector<float> w(size_t(2 * R + 1));
     for (int d = -R; d <= R; ++d) w[size_t(d + R)] = float(std::exp(-0.5 * d * d / (sigma * sigma)));
     auto out = emptyLike(in);
