@@ -25,7 +25,6 @@ public:
     LeafMap(const openvdb::MaskTree& occupancy, const DensityBricks& bricks);
 
     bool empty() const { return mLeaves.empty(); }
-    size_t bytes() const { return mSlots.size() * sizeof(int32_t) + mCoarse.size() + mLeaves.size() * sizeof(Leaf*); }
 
     /// The number of the leaf holding voxel ijk, or -1.
     int32_t slot(const openvdb::Coord& ijk) const

@@ -48,11 +48,19 @@ AxisKernel levelKernel(double scale, int i, const Vec3d& spacing)
 
 namespace {
 
+/// Gaussian weights exp(-d^2 / 2 sigma^2) for taps d = -R .. R.
+std::vector<float> gaussianTaps(double sigma, int R)
+{
+    std::vector<float> w(size_t(2 * R + 1));
+    for (int d = -R; d <= R; ++d) w[size_t(d + R)] = float(std::exp(-0.5 * d * d / (sigma * sigma)));
+    return w;
+}
+
+/// The cascade's 5 taps (d = -2 .. 2), as the bilateral kernel keeps them.
 std::array<float, 5> spatialWeights(double sigma)
 {
-    std::array<float, 5> w;
-    for (int d = -2; d <= 2; ++d) w[d + 2] = float(std::exp(-0.5 * d * d / (sigma * sigma)));
-    return w;
+    const auto v = gaussianTaps(sigma, 2);
+    return {v[0], v[1], v[2], v[3], v[4]};
 }
 
 /// The rest of one voxel's filtering: renormalize, or fall back to the centre normal.
@@ -70,15 +78,12 @@ Vec3SGrid::Ptr emptyLike(const Vec3SGrid& in)
     return out;
 }
 
-/// One separable Gaussian pass along `axis` with every tap: sigma in voxels, out to 3 sigma but
-/// no farther than `extent` voxels (no active neighbour lies beyond the active box); masked, with
-/// the facing guard, like gaussianPass.
-Vec3SGrid::Ptr directPass(const Vec3SGrid& in, int axis, double sigma, int extent)
+/// One separable Gaussian pass along `axis`, masked, with the facing guard: taps d = -R .. R
+/// (w.size() = 2R + 1) at d * stride voxels. The cascade reads 5 taps at its stride; gaussian-direct
+/// every voxel out to 3 sigma.
+Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std::vector<float>& w)
 {
-    // bounded in double first: a sigma far beyond any grid must not overflow the int
-    const int R = int(std::clamp(std::ceil(3.0 * sigma), 1.0, double(std::clamp(extent, 1, 1 << 24))));
-    std::vector<float> w(size_t(2 * R + 1));
-    for (int d = -R; d <= R; ++d) w[size_t(d + R)] = float(std::exp(-0.5 * d * d / (sigma * sigma)));
+    const int R = int(w.size() / 2);
     auto out = emptyLike(in);
     tree::LeafManager<Vec3STree> leaves(out->tree());
     leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
@@ -90,42 +95,13 @@ Vec3SGrid::Ptr directPass(const Vec3SGrid& in, int axis, double sigma, int exten
             float wsum = 0.0f;
             for (int d = -R; d <= R; ++d) {
                 Coord p = c;
-                p[axis] += d;
+                p[axis] += d * stride;
                 Vec3s m;
                 if (!acc.probeValue(p, m)) continue;
                 if (m.dot(n) <= 0.0f && !(n == Vec3s(0.0f))) continue;
                 if (m == Vec3s(0.0f)) continue;
                 sum += w[size_t(d + R)] * m;
                 wsum += w[size_t(d + R)];
-            }
-            it.setValue(wsum > 0.0f ? sum / wsum : n);
-        }
-    });
-    return out;
-}
-
-/// One separable Gaussian pass along `axis`, masked, with the facing guard. (Taps whose
-/// weight is negligible are skipped.)
-Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std::array<float, 5>& w)
-{
-    auto out = emptyLike(in);
-    tree::LeafManager<Vec3STree> leaves(out->tree());
-    leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
-        auto acc = in.getConstAccessor();
-        for (auto it = leaf.beginValueOn(); it; ++it) {
-            const Coord c = it.getCoord();
-            const Vec3s n = acc.getValue(c);
-            Vec3s sum(0.0f);
-            float wsum = 0.0f;
-            for (int d = -2; d <= 2; ++d) {
-                Coord p = c;
-                p[axis] += d * stride;
-                Vec3s m;
-                if (!acc.probeValue(p, m)) continue;
-                if (m.dot(n) <= 0.0f && !(n == Vec3s(0.0f))) continue;
-                if (m == Vec3s(0.0f)) continue;
-                sum += w[d + 2] * m;
-                wsum += w[d + 2];
             }
             // intermediate passes keep magnitudes (no renormalization) so the separable product
             // stays a weighted mean; the final pass renormalizes.
@@ -279,20 +255,20 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
 Vec3SGrid::Ptr smoothLevel(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, const AxisKernel& k)
 {
     if (o.filter == Filter::Bilateral) return bilateral(in, density, o, k);
-    Vec3SGrid::Ptr x, y, z;
-    if (o.filter == Filter::GaussianDirect) {
-        const CoordBBox box = in.evalActiveVoxelBoundingBox();
-        auto pass = [&](const Vec3SGrid& g, int a) { return directPass(g, a, k.sigma[a] * k.stride[a], box.dim()[a]); };
-        x = pass(in, 0);
-        y = pass(*x, 1);
-        x.reset();
-        z = pass(*y, 2);
-    } else {
-        x = gaussianPass(in, 0, k.stride[0], spatialWeights(k.sigma[0]));
-        y = gaussianPass(*x, 1, k.stride[1], spatialWeights(k.sigma[1]));
-        x.reset();
-        z = gaussianPass(*y, 2, k.stride[2], spatialWeights(k.sigma[2]));
-    }
+    // per axis: the cascade's 5 taps at its stride, or (gaussian-direct) every voxel out to 3
+    // sigma, bounded by the active box (no active neighbour lies beyond it) and in double first,
+    // so a sigma far beyond any grid cannot overflow the int
+    const CoordBBox box = o.filter == Filter::GaussianDirect ? in.evalActiveVoxelBoundingBox() : CoordBBox();
+    auto pass = [&](const Vec3SGrid& g, int a) {
+        if (o.filter != Filter::GaussianDirect) return gaussianPass(g, a, k.stride[a], gaussianTaps(k.sigma[a], 2));
+        const double sigma = k.sigma[a] * k.stride[a];
+        const int R = int(std::clamp(std::ceil(3.0 * sigma), 1.0, double(std::clamp(box.dim()[a], 1, 1 << 24))));
+        return gaussianPass(g, a, 1, gaussianTaps(sigma, R));
+    };
+    auto x = pass(in, 0);
+    auto y = pass(*x, 1);
+    x.reset();
+    auto z = pass(*y, 2);
     // renormalize, with the fallback to the input normal where the mean cancelled
     tree::LeafManager<Vec3STree> leaves(z->tree());
     leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
