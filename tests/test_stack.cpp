@@ -160,13 +160,14 @@ TEST(Levels, AnisotropicVoxelsAreSmoothedIsotropicallyInWorldSpace)
     }
 }
 
-TEST(Levels, TheDirectGaussianKeepsASpheresLevelsRadialWhereTheCascadesSparseTapsDoNot)
+TEST(Levels, EveryTapOrThePrefilterKeepsASpheresLevelsRadialWhereTheSparseTapsDoNot)
 {
     // A shell of radial unit normals (radius 0.35 to 0.85 of [-1, 1]^3 at 64^3). Smoothed, every
     // level stays radial but for the mask's voxel steps; the difference between consecutive levels,
     // which exaggerated shading's scale terms amplify (a g = 24 at the defaults), is the error.
     // The cascade's coarse steps read taps 2 and 4 voxels apart and leave an axis-aligned pattern
-    // there (docs/LOOK.md, the sphere's mottling); every tap (gaussian-direct) does not.
+    // there (docs/LOOK.md, the sphere's mottling); every tap (gaussian-direct) does not, nor do the
+    // Gaussian cascade's sparse taps when they read a copy blurred by half a stride (the prefilter).
     const int N = 64;
     const double h = 2.0 / (N - 1);
     auto g = openvdb::Vec3SGrid::create(Vec3s(0.0f));
@@ -180,9 +181,11 @@ TEST(Levels, TheDirectGaussianKeepsASpheresLevelsRadialWhereTheCascadesSparseTap
                 if (w.length() < 0.35 || w.length() > 0.85) continue;
                 acc.setValue(openvdb::Coord(i, j, k), Vec3s(w / w.length()));
             }
-    auto err = [&](stack::Filter f, double& fromRadial, double& between, double& spread) {
+    // the cascade as it was (prefilter 0) against every tap; then the prefilter against none
+    auto err = [&](stack::Filter f, double& fromRadial, double& between, double& spread, double prefilter = 0.0) {
         stack::SmoothOptions o;
         o.filter = f;
+        o.prefilter = prefilter;
         o.levels = 4;
         o.scale = h;
         const auto L = stack::buildLevels(g->deepCopy(), nullptr, o);
@@ -214,6 +217,19 @@ TEST(Levels, TheDirectGaussianKeepsASpheresLevelsRadialWhereTheCascadesSparseTap
     EXPECT_LT(db, 0.8 * cb) << "every tap: consecutive levels of a sphere agree more closely";
     EXPECT_LT(ds, 0.8 * cs) << "... and vary less from voxel to voxel";
     EXPECT_LT(dr, 0.8 * cr) << "every tap: the coarsest level stays closer to radial";
+    // the prefilter (the sparse taps read the input blurred by half a stride) does the same for
+    // the Gaussian cascade: measured 0.6x on each (the bilateral does not take it: 0.76x there, but
+    // it rounds off creases, Levels.BilateralKeepsACreaseThatGaussianRoundsOff)
+    for (auto f : {stack::Filter::Gaussian}) {
+        double r0 = 0, b0 = 0, s0 = 0, r1 = 0, b1 = 0, s1 = 0;
+        err(f, r0, b0, s0, 0.0);
+        err(f, r1, b1, s1, stack::SmoothOptions{}.prefilter);
+        std::printf("%s: prefilter off / on: from radial %.4f / %.4f, level 2 to 3 %.4f / %.4f (sd %.4f / %.4f) deg\n",
+                    stack::filterName(f).c_str(), r0, r1, b0, b1, s0, s1);
+        EXPECT_LT(b1, 0.85 * b0) << stack::filterName(f);
+        EXPECT_LT(s1, 0.85 * s0) << stack::filterName(f);
+        EXPECT_LT(r1, 0.85 * r0) << stack::filterName(f);
+    }
 }
 
 TEST(Levels, APlaneKeepsItsNormalAtEveryLevelForBothFilters)
@@ -489,6 +505,27 @@ TEST(StackFile, EachSmoothingParameterHasOneDefault)
     const auto back = stack::readStack(dir + "/b.vdb");
     EXPECT_EQ(back.info.rangeSigma, so.rangeSigma);
     EXPECT_EQ(back.info.scale, so.scale);
+}
+
+TEST(StackFile, ThePrefilterIsRecordedAndAFileWithoutItHadNone)
+{
+    const auto vol = grids::sample(grids::sphere(), {24, 24, 24});
+    auto r = prep(vol, stack::Filter::Gaussian, 2);
+    EXPECT_EQ(r.stack.info.prefilter, stack::SmoothOptions{}.prefilter);
+    r.stack.info.prefilter = 0.3;
+    const std::string dir = tst::tempDir("prefilter");
+    stack::writeStack(dir + "/a.vdb", r.stack);
+    EXPECT_EQ(stack::readStack(dir + "/a.vdb").info.prefilter, 0.3);
+    openvdb::io::File in(dir + "/a.vdb");
+    in.open();
+    auto grids = in.getGrids();
+    auto meta = in.getMetadata();
+    in.close();
+    meta->removeMeta("exshade_prefilter"); // a stack written before the prefilter existed
+    openvdb::io::File out(dir + "/b.vdb");
+    out.write(*grids, *meta);
+    out.close();
+    EXPECT_EQ(stack::readStack(dir + "/b.vdb").info.prefilter, 0.0);
 }
 
 TEST(StackFile, TheWorldFrameIsRecorded)

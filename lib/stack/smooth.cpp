@@ -27,6 +27,7 @@ void SmoothOptions::validate() const
     if (!(scale >= 0.0 && std::isfinite(scale))) throw UsageError("--scale must be a finite world length >= 0 (0: automatic)");
     if (!(rangeSigma > 0.0 && rangeSigma <= 10.0)) throw UsageError("--range-sigma must be in (0, 10]");
     if (!(densitySigma >= 0.0)) throw UsageError("--density-sigma must be >= 0");
+    if (!(prefilter >= 0.0 && prefilter <= 0.9)) throw UsageError("--prefilter must be in [0, 0.9] strides");
 }
 
 double defaultScale(double visibleDiagonal, double minSpacing) { return std::max(visibleDiagonal / 256.0, minSpacing); }
@@ -78,9 +79,31 @@ Vec3SGrid::Ptr emptyLike(const Vec3SGrid& in)
     return out;
 }
 
+/// The range weight of the bilateral filters, exp(-|n - n'|^2 / (2 sigma_r^2)) on unit normals,
+/// where |n - n'|^2 = 2 (1 - c) with c = n.n', tabulated over c in [0, 1] (c <= 0 is dropped by the
+/// facing guard before it is looked up).
+constexpr int kLut = 1024; ///< entries of the range-weight table
+struct RangeTable {
+    std::array<float, kLut + 2> w;
+    explicit RangeTable(double rangeSigma)
+    {
+        for (int i = 0; i <= kLut + 1; ++i) {
+            const double c = std::min(1.0, double(i) / kLut);
+            w[size_t(i)] = float(std::exp(-2.0 * (1.0 - c) / (2.0 * rangeSigma * rangeSigma)));
+        }
+    }
+    float operator()(float c) const
+    {
+        const float f = std::clamp(c, 0.0f, 1.0f) * kLut;
+        const int i0 = int(f);
+        return w[size_t(i0)] + (f - float(i0)) * (w[size_t(i0) + 1] - w[size_t(i0)]);
+    }
+};
+
 /// One separable Gaussian pass along `axis`, masked, with the facing guard: taps d = -R .. R
-/// (w.size() = 2R + 1) at d * stride voxels. The cascade reads 5 taps at its stride; gaussian-direct
-/// every voxel out to 3 sigma.
+/// (w.size() = 2R + 1) at d * stride voxels. The cascade reads 5 taps at its stride; the direct
+/// filter and the prefilter every voxel out to 3 sigma. Magnitudes are kept (no renormalization),
+/// so the separable product stays a weighted mean; the caller renormalizes after the last pass.
 Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std::vector<float>& w)
 {
     const int R = int(w.size() / 2);
@@ -103,12 +126,27 @@ Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std
                 sum += w[size_t(d + R)] * m;
                 wsum += w[size_t(d + R)];
             }
-            // intermediate passes keep magnitudes (no renormalization) so the separable product
-            // stays a weighted mean; the final pass renormalizes.
             it.setValue(wsum > 0.0f ? sum / wsum : n);
         }
     });
     return out;
+}
+
+/// Every value of `g` scaled to unit length, in place (values shorter than 1e-6 become zero: no
+/// information). `fallback` (optional): where the length is below 1e-3, its value instead.
+void renormalize(Vec3SGrid& g, const Vec3SGrid* fallback)
+{
+    tree::LeafManager<Vec3STree> leaves(g.tree());
+    leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
+        std::optional<Vec3SGrid::ConstAccessor> acc;
+        if (fallback) acc.emplace(fallback->getConstAccessor());
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Vec3s v = *it;
+            const float len = v.length();
+            if (acc) it.setValue(len > 1e-3f ? v / len : acc->getValue(it.getCoord()));
+            else it.setValue(len > 1e-6f ? v / len : Vec3s(0.0f));
+        }
+    });
 }
 
 /// The neighbourhood of one leaf that a 5-tap kernel reads, gathered once into a dense buffer so
@@ -157,8 +195,6 @@ struct Neighbourhood {
     }
 };
 
-constexpr int kLut = 1024; ///< entries of the range-weight table over c = n.n' in [0, 1]
-
 /// The 125 taps of one voxel over a gathered neighbourhood, branch-light: a tap with no normal
 /// (stored as zero) or one facing away (c <= 0) gets weight 0.
 struct Kernel {
@@ -167,7 +203,7 @@ struct Kernel {
     Vec3s n;
     const long* offset;
     const float* spatial;
-    const float* lut;
+    const RangeTable& lut;
     float invTwoDs2;
 
     template<bool HasN, bool Joint>
@@ -182,9 +218,7 @@ struct Kernel {
             float w = spatial[t];
             if (HasN) {
                 const float c = mx * n[0] + my * n[1] + mz * n[2];
-                const float f = std::clamp(c, 0.0f, 1.0f) * kLut;
-                const int i0 = int(f);
-                w = c > 0.0f ? w * (lut[i0] + (f - float(i0)) * (lut[i0 + 1] - lut[i0])) : 0.0f;
+                w = c > 0.0f ? w * lut(c) : 0.0f;
             } else {
                 w = (mx != 0.0f || my != 0.0f || mz != 0.0f) ? w : 0.0f;
             }
@@ -206,12 +240,7 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
 {
     const std::array<std::array<float, 5>, 3> ws{spatialWeights(ak.sigma[0]), spatialWeights(ak.sigma[1]),
                                                  spatialWeights(ak.sigma[2])};
-    // Range weight on |n - n'|^2 = 2 (1 - n.n') for unit normals, tabulated over c = n.n' in [0, 1].
-    std::array<float, kLut + 2> rangeLut;
-    for (int i = 0; i <= kLut + 1; ++i) {
-        const double c = std::min(1.0, double(i) / kLut);
-        rangeLut[i] = float(std::exp(-2.0 * (1.0 - c) / (2.0 * o.rangeSigma * o.rangeSigma)));
-    }
+    const RangeTable rangeLut(o.rangeSigma);
     const bool joint = density && o.densitySigma > 0.0;
     const float invTwoDs2 = joint ? float(1.0 / (2.0 * o.densitySigma * o.densitySigma)) : 0.0f;
     auto out = emptyLike(in);
@@ -237,7 +266,7 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
             const Vec3s n(nb.nx[ci], nb.ny[ci], nb.nz[ci]);
             // a zero normal has no direction: it takes the spatial mean of its non-zero neighbours
             const bool hasN = !(n == Vec3s(0.0f));
-            const Kernel k{nb, ci, n, tapOffset, tapWeight, rangeLut.data(), invTwoDs2};
+            const Kernel k{nb, ci, n, tapOffset, tapWeight, rangeLut, invTwoDs2};
             Vec3s sum;
             float wsum;
             if (hasN && !joint) k.accumulate<true, false>(sum, wsum); // the common case
@@ -250,35 +279,59 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
     return out;
 }
 
+/// The Gaussian cascade's anti-aliasing (SmoothOptions::prefilter): along each axis whose taps sit
+/// stride > 1 voxels apart, the taps read a copy of the input blurred by a Gaussian of `fraction`
+/// strides (every tap out to 3 sigma, masked, with the facing guard; renormalized), and the
+/// kernel's own sigma shrinks so that the two variances add up to the step's (at least a quarter
+/// stride is left to the kernel). Where no axis has a stride > 1 (or fraction is 0), the input and
+/// the kernel as they are.
+struct TapSource {
+    Vec3SGrid::ConstPtr taps;
+    AxisKernel kernel;
+};
+TapSource antiAliased(const Vec3SGrid& in, const AxisKernel& k, double fraction)
+{
+    TapSource src{in.copy(), k};
+    if (!(fraction > 0.0)) return src;
+    Vec3SGrid::Ptr blurred;
+    for (int a = 0; a < 3; ++a) {
+        if (k.stride[a] <= 1) continue;
+        const double pre = fraction * k.stride[a], full = k.sigma[a] * k.stride[a];
+        blurred = gaussianPass(blurred ? *blurred : in, a, 1, gaussianTaps(pre, int(std::ceil(3.0 * pre))));
+        const double quarter = 0.25 * k.stride[a];
+        src.kernel.sigma[a] = std::sqrt(std::max(full * full - pre * pre, quarter * quarter)) / k.stride[a];
+    }
+    if (!blurred) return src;
+    renormalize(*blurred, nullptr);
+    src.taps = blurred;
+    return src;
+}
+
 } // namespace
 
 Vec3SGrid::Ptr smoothLevel(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, const AxisKernel& k)
 {
     if (o.filter == Filter::Bilateral) return bilateral(in, density, o, k);
-    // per axis: the cascade's 5 taps at its stride, or (gaussian-direct) every voxel out to 3
-    // sigma, bounded by the active box (no active neighbour lies beyond it) and in double first,
-    // so a sigma far beyond any grid cannot overflow the int
-    const CoordBBox box = o.filter == Filter::GaussianDirect ? in.evalActiveVoxelBoundingBox() : CoordBBox();
+    // per axis: the cascade's 5 taps at its stride (over the anti-aliased copy), or
+    // (gaussian-direct) every voxel out to 3 sigma, bounded by the active box (no active
+    // neighbour lies beyond it) and in double first, so a sigma far beyond any grid cannot
+    // overflow the int
+    const bool direct = o.filter == Filter::GaussianDirect;
+    const TapSource src = direct ? TapSource{in.copy(), k} : antiAliased(in, k, o.prefilter);
+    const CoordBBox box = direct ? in.evalActiveVoxelBoundingBox() : CoordBBox();
     auto pass = [&](const Vec3SGrid& g, int a) {
-        if (o.filter != Filter::GaussianDirect) return gaussianPass(g, a, k.stride[a], gaussianTaps(k.sigma[a], 2));
-        const double sigma = k.sigma[a] * k.stride[a];
+        const AxisKernel& kk = src.kernel;
+        if (!direct) return gaussianPass(g, a, kk.stride[a], gaussianTaps(kk.sigma[a], 2));
+        const double sigma = kk.sigma[a] * kk.stride[a];
         const int R = int(std::clamp(std::ceil(3.0 * sigma), 1.0, double(std::clamp(box.dim()[a], 1, 1 << 24))));
         return gaussianPass(g, a, 1, gaussianTaps(sigma, R));
     };
-    auto x = pass(in, 0);
+    auto x = pass(*src.taps, 0);
     auto y = pass(*x, 1);
     x.reset();
     auto z = pass(*y, 2);
     // renormalize, with the fallback to the input normal where the mean cancelled
-    tree::LeafManager<Vec3STree> leaves(z->tree());
-    leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
-        auto acc = in.getConstAccessor();
-        for (auto it = leaf.beginValueOn(); it; ++it) {
-            const Vec3s s = *it;
-            const float len = s.length();
-            it.setValue(len > 1e-3f ? s / len : acc.getValue(it.getCoord()));
-        }
-    });
+    renormalize(*z, &in);
     return z;
 }
 

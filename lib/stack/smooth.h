@@ -12,6 +12,8 @@
 // dropped (Rusinkiewicz's guard for thin sheets). Each level is renormalized; where the weighted
 // sum cancels (|sum| < 1e-3 of the total weight) the level keeps level i's normal; zero normals
 // (no information) contribute nothing. Never NaN. Thread-safe: reads only its inputs.
+// The Gaussian cascade's sparse taps read a copy of the input blurred by half a stride
+// (SmoothOptions::prefilter), which removes most of their departure from a Gaussian.
 // `gaussian-direct` is the same cascade with every tap (stride 1, out to 3 sigma, at most the
 // active box's extent): cost grows with sigma, and it has none of the sparse taps' departures
 // from a Gaussian, which exaggerated shading's gain makes visible as a grid-aligned mottling on
@@ -39,6 +41,11 @@ struct SmoothOptions {
     double scale = 0.0;        ///< world sigma of level 1 (0: automatic, defaultScale of the visible set)
     double rangeSigma = 0.5;   ///< bilateral: sigma on |n - n'| (unit normals: 0..2)
     double densitySigma = 0.0; ///< bilateral, joint: sigma on density differences (0: off)
+    /// the Gaussian cascade's anti-aliasing: along an axis whose taps sit stride > 1 voxels apart,
+    /// they read the input blurred by a Gaussian of this many strides, and the kernel narrows so
+    /// the variances add up (0: off, the sparse taps as they are). The bilateral filter ignores
+    /// it: a Gaussian blur there rounds off the creases the bilateral keeps (docs/LOOK.md).
+    double prefilter = 0.5;
     void validate() const;
 };
 
