@@ -160,14 +160,14 @@ TEST(Levels, AnisotropicVoxelsAreSmoothedIsotropicallyInWorldSpace)
     }
 }
 
-TEST(Levels, EveryTapOrThePrefilterKeepsASpheresLevelsRadialWhereTheSparseTapsDoNot)
+TEST(Levels, EveryTapOrDenseTapsKeepASpheresLevelsRadialWhereTheSparseTapsDoNot)
 {
     // A shell of radial unit normals (radius 0.35 to 0.85 of [-1, 1]^3 at 64^3). Smoothed, every
     // level stays radial but for the mask's voxel steps; the difference between consecutive levels,
     // which exaggerated shading's scale terms amplify (a g = 24 at the defaults), is the error.
     // The cascade's coarse steps read taps 2 and 4 voxels apart and leave an axis-aligned pattern
     // there (docs/LOOK.md, the sphere's mottling); every tap (gaussian-direct) does not, nor do the
-    // Gaussian cascade's sparse taps when they read a copy blurred by half a stride (the prefilter).
+    // dense taps (9 an axis at half the stride, the default) of either cascade.
     const int N = 64;
     const double h = 2.0 / (N - 1);
     auto g = openvdb::Vec3SGrid::create(Vec3s(0.0f));
@@ -181,11 +181,11 @@ TEST(Levels, EveryTapOrThePrefilterKeepsASpheresLevelsRadialWhereTheSparseTapsDo
                 if (w.length() < 0.35 || w.length() > 0.85) continue;
                 acc.setValue(openvdb::Coord(i, j, k), Vec3s(w / w.length()));
             }
-    // the cascade as it was (prefilter 0) against every tap; then the prefilter against none
-    auto err = [&](stack::Filter f, double& fromRadial, double& between, double& spread, double prefilter = 0.0) {
+    // the sparse cascade against every tap; then dense taps against sparse
+    auto err = [&](stack::Filter f, double& fromRadial, double& between, double& spread, bool dense = false) {
         stack::SmoothOptions o;
         o.filter = f;
-        o.prefilter = prefilter;
+        o.denseTaps = dense;
         o.levels = 4;
         o.scale = h;
         const auto L = stack::buildLevels(g->deepCopy(), nullptr, o);
@@ -209,7 +209,7 @@ TEST(Levels, EveryTapOrThePrefilterKeepsASpheresLevelsRadialWhereTheSparseTapsDo
         spread = std::sqrt(std::max(0.0, q2 / double(n) - (s2 / double(n)) * (s2 / double(n)))) * 180.0 / M_PI;
     };
     double cr = 0, cb = 0, cs = 0, dr = 0, db = 0, ds = 0;
-    err(stack::Filter::Gaussian, cr, cb, cs);
+    err(stack::Filter::Gaussian, cr, cb, cs, false);
     err(stack::Filter::GaussianDirect, dr, db, ds);
     std::printf("level 3 from radial: cascade %.4f deg, direct %.4f deg; level 2 to 3: cascade %.4f (sd %.4f), "
                 "direct %.4f (sd %.4f) deg\n", cr, dr, cb, cs, db, ds);
@@ -217,18 +217,17 @@ TEST(Levels, EveryTapOrThePrefilterKeepsASpheresLevelsRadialWhereTheSparseTapsDo
     EXPECT_LT(db, 0.8 * cb) << "every tap: consecutive levels of a sphere agree more closely";
     EXPECT_LT(ds, 0.8 * cs) << "... and vary less from voxel to voxel";
     EXPECT_LT(dr, 0.8 * cr) << "every tap: the coarsest level stays closer to radial";
-    // the prefilter (the sparse taps read the input blurred by half a stride) does the same for
-    // the Gaussian cascade: measured 0.6x on each (the bilateral does not take it: 0.76x there, but
-    // it rounds off creases, Levels.BilateralKeepsACreaseThatGaussianRoundsOff)
-    for (auto f : {stack::Filter::Gaussian}) {
+    // dense taps (9 an axis at half the stride, the default) do the same for both cascades:
+    // measured 0.69x (Gaussian) and 0.3x (bilateral) on each
+    for (auto f : {stack::Filter::Gaussian, stack::Filter::Bilateral}) {
         double r0 = 0, b0 = 0, s0 = 0, r1 = 0, b1 = 0, s1 = 0;
-        err(f, r0, b0, s0, 0.0);
-        err(f, r1, b1, s1, stack::SmoothOptions{}.prefilter);
-        std::printf("%s: prefilter off / on: from radial %.4f / %.4f, level 2 to 3 %.4f / %.4f (sd %.4f / %.4f) deg\n",
+        err(f, r0, b0, s0, false);
+        err(f, r1, b1, s1, true);
+        std::printf("%s: sparse / dense taps: from radial %.4f / %.4f, level 2 to 3 %.4f / %.4f (sd %.4f / %.4f) deg\n",
                     stack::filterName(f).c_str(), r0, r1, b0, b1, s0, s1);
-        EXPECT_LT(b1, 0.85 * b0) << stack::filterName(f);
-        EXPECT_LT(s1, 0.85 * s0) << stack::filterName(f);
-        EXPECT_LT(r1, 0.85 * r0) << stack::filterName(f);
+        EXPECT_LT(b1, 0.8 * b0) << stack::filterName(f);
+        EXPECT_LT(s1, 0.8 * s0) << stack::filterName(f);
+        EXPECT_LT(r1, 0.8 * r0) << stack::filterName(f);
     }
 }
 
@@ -507,25 +506,25 @@ TEST(StackFile, EachSmoothingParameterHasOneDefault)
     EXPECT_EQ(back.info.scale, so.scale);
 }
 
-TEST(StackFile, ThePrefilterIsRecordedAndAFileWithoutItHadNone)
+TEST(StackFile, TheTapsAreRecordedAndAFileWithoutTheKeyHadSparseTaps)
 {
     const auto vol = grids::sample(grids::sphere(), {24, 24, 24});
     auto r = prep(vol, stack::Filter::Gaussian, 2);
-    EXPECT_EQ(r.stack.info.prefilter, stack::SmoothOptions{}.prefilter);
-    r.stack.info.prefilter = 0.3;
-    const std::string dir = tst::tempDir("prefilter");
+    EXPECT_EQ(r.stack.info.denseTaps, stack::SmoothOptions{}.denseTaps);
+    r.stack.info.denseTaps = !stack::SmoothOptions{}.denseTaps;
+    const std::string dir = tst::tempDir("taps");
     stack::writeStack(dir + "/a.vdb", r.stack);
-    EXPECT_EQ(stack::readStack(dir + "/a.vdb").info.prefilter, 0.3);
+    EXPECT_EQ(stack::readStack(dir + "/a.vdb").info.denseTaps, !stack::SmoothOptions{}.denseTaps);
     openvdb::io::File in(dir + "/a.vdb");
     in.open();
     auto grids = in.getGrids();
     auto meta = in.getMetadata();
     in.close();
-    meta->removeMeta("exshade_prefilter"); // a stack written before the prefilter existed
+    meta->removeMeta("exshade_dense_taps"); // a stack written before dense taps existed
     openvdb::io::File out(dir + "/b.vdb");
     out.write(*grids, *meta);
     out.close();
-    EXPECT_EQ(stack::readStack(dir + "/b.vdb").info.prefilter, 0.0);
+    EXPECT_FALSE(stack::readStack(dir + "/b.vdb").info.denseTaps);
 }
 
 TEST(StackFile, TheWorldFrameIsRecorded)

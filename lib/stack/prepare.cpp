@@ -96,7 +96,7 @@ PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
     in.scale = smooth.scale;
     in.rangeSigma = o.smooth.rangeSigma;
     in.densitySigma = o.smooth.densitySigma;
-    in.prefilter = o.smooth.prefilter;
+    in.denseTaps = o.smooth.denseTaps;
     for (int i = 0; i < o.smooth.levels; ++i) in.levelSigmas.push_back(levelSigma(smooth.scale, i));
     in.up = volume.up;
     in.frame = io::frameName(volume.frame);

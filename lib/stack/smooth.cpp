@@ -27,7 +27,6 @@ void SmoothOptions::validate() const
     if (!(scale >= 0.0 && std::isfinite(scale))) throw UsageError("--scale must be a finite world length >= 0 (0: automatic)");
     if (!(rangeSigma > 0.0 && rangeSigma <= 10.0)) throw UsageError("--range-sigma must be in (0, 10]");
     if (!(densitySigma >= 0.0)) throw UsageError("--density-sigma must be >= 0");
-    if (!(prefilter >= 0.0 && prefilter <= 0.9)) throw UsageError("--prefilter must be in [0, 0.9] strides");
 }
 
 double defaultScale(double visibleDiagonal, double minSpacing) { return std::max(visibleDiagonal / 256.0, minSpacing); }
@@ -57,11 +56,29 @@ std::vector<float> gaussianTaps(double sigma, int R)
     return w;
 }
 
-/// The cascade's 5 taps (d = -2 .. 2), as the bilateral kernel keeps them.
-std::array<float, 5> spatialWeights(double sigma)
+/// The taps a cascade step reads on each axis: the 5 of the kernel (d = -2 .. 2) at its stride, or
+/// (dense) where the step's sigma exceeds 1.5 voxels, 9 (d = -4 .. 4) at half that stride, out to
+/// the same 2 sigma. Half the stride leaves no holes for the input's own smoothness to fill: the
+/// sparse comb's departures from a Gaussian, laid out along the grid's axes, are what exaggerated
+/// shading's gain turns into a mottling on smooth surfaces (docs/LOOK.md).
+struct AxisTaps {
+    std::array<int, 3> stride{1, 1, 1}, half{2, 2, 2};
+    std::array<double, 3> sigma{1.0, 1.0, 1.0}; ///< in strides
+};
+AxisTaps axisTaps(const AxisKernel& k, bool dense)
 {
-    const auto v = gaussianTaps(sigma, 2);
-    return {v[0], v[1], v[2], v[3], v[4]};
+    AxisTaps t;
+    for (size_t a = 0; a < 3; ++a) {
+        t.stride[a] = k.stride[a];
+        t.sigma[a] = k.sigma[a];
+        const double voxels = k.sigma[a] * k.stride[a];
+        if (dense && voxels > 1.5) {
+            t.half[a] = 4;
+            t.stride[a] = int(std::max(1L, std::lround(voxels / 2.0)));
+            t.sigma[a] = voxels / t.stride[a];
+        }
+    }
+    return t;
 }
 
 /// The rest of one voxel's filtering: renormalize, or fall back to the centre normal.
@@ -101,8 +118,8 @@ struct RangeTable {
 };
 
 /// One separable Gaussian pass along `axis`, masked, with the facing guard: taps d = -R .. R
-/// (w.size() = 2R + 1) at d * stride voxels. The cascade reads 5 taps at its stride; the direct
-/// filter and the prefilter every voxel out to 3 sigma. Magnitudes are kept (no renormalization),
+/// (w.size() = 2R + 1) at d * stride voxels: the cascade's taps (axisTaps), or gaussian-direct's
+/// every voxel out to 3 sigma. Magnitudes are kept (no renormalization),
 /// so the separable product stays a weighted mean; the caller renormalizes after the last pass.
 Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std::vector<float>& w)
 {
@@ -149,24 +166,28 @@ void renormalize(Vec3SGrid& g, const Vec3SGrid* fallback)
     });
 }
 
-/// The neighbourhood of one leaf that a 5-tap kernel reads, gathered once into a dense buffer so
-/// the 125 taps of each voxel read memory instead of the tree. Along each axis of stride s the
-/// buffer holds, for s < 8, the contiguous span [origin - 2s, origin + 7 + 2s]; for s >= 8, the
-/// five 8-voxel blocks origin + d s, d = -2..2 (they no longer overlap).
+/// The neighbourhood of one leaf that the bilateral kernel reads (taps d = -H .. H a side on each
+/// axis, H = half[a]), gathered once into a dense buffer so each voxel's taps read memory instead
+/// of the tree. Along each axis of stride s the buffer holds, for s < 8, the contiguous span
+/// [origin - H s, origin + 7 + H s]; for s >= 8, the 2H + 1 8-voxel blocks origin + d s (they no
+/// longer overlap).
 struct Neighbourhood {
-    std::array<int, 3> stride{1, 1, 1}, len{0, 0, 0};
+    std::array<int, 3> stride{1, 1, 1}, half{2, 2, 2}, len{0, 0, 0};
     std::vector<float> nx, ny, nz; ///< normal components; zero where inactive (no information)
     std::vector<float> rho;        ///< density, for the joint bilateral
 
-    int index(int a, int x, int d) const { return stride[a] < 8 ? x + (d + 2) * stride[a] : (d + 2) * 8 + x; }
+    int index(int a, int x, int d) const
+    {
+        return stride[a] < 8 ? x + (d + half[a]) * stride[a] : (d + half[a]) * 8 + x;
+    }
     int globalOffset(int a, int idx) const
     {
-        return stride[a] < 8 ? idx - 2 * stride[a] : (idx % 8) + (idx / 8 - 2) * stride[a];
+        return stride[a] < 8 ? idx - half[a] * stride[a] : (idx % 8) + (idx / 8 - half[a]) * stride[a];
     }
 
     void gather(const Coord& origin, const Vec3SGrid::ConstAccessor& acc, const FloatGrid::ConstAccessor* dacc)
     {
-        for (int a = 0; a < 3; ++a) len[a] = stride[a] < 8 ? 8 + 4 * stride[a] : 40;
+        for (int a = 0; a < 3; ++a) len[a] = stride[a] < 8 ? 8 + 2 * half[a] * stride[a] : 8 * (2 * half[a] + 1);
         const size_t total = size_t(len[0]) * len[1] * len[2];
         nx.resize(total);
         ny.resize(total);
@@ -195,7 +216,7 @@ struct Neighbourhood {
     }
 };
 
-/// The 125 taps of one voxel over a gathered neighbourhood, branch-light: a tap with no normal
+/// The taps of one voxel over a gathered neighbourhood, branch-light: a tap with no normal
 /// (stored as zero) or one facing away (c <= 0) gets weight 0.
 struct Kernel {
     const Neighbourhood& nb;
@@ -203,6 +224,7 @@ struct Kernel {
     Vec3s n;
     const long* offset;
     const float* spatial;
+    int taps;
     const RangeTable& lut;
     float invTwoDs2;
 
@@ -212,7 +234,7 @@ struct Kernel {
         const float *X = nb.nx.data() + ci, *Y = nb.ny.data() + ci, *Z = nb.nz.data() + ci;
         const float rho0 = Joint ? nb.rho[ci] : 0.0f;
         float sx = 0, sy = 0, sz = 0, ws = 0;
-        for (int t = 0; t < 125; ++t) {
+        for (int t = 0; t < taps; ++t) {
             const long o = offset[t];
             const float mx = X[o], my = Y[o], mz = Z[o];
             float w = spatial[t];
@@ -238,8 +260,11 @@ struct Kernel {
 
 Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, const AxisKernel& ak)
 {
-    const std::array<std::array<float, 5>, 3> ws{spatialWeights(ak.sigma[0]), spatialWeights(ak.sigma[1]),
-                                                 spatialWeights(ak.sigma[2])};
+    const AxisTaps at = axisTaps(ak, o.denseTaps);
+    const std::array<int, 3> stride = at.stride, half = at.half;
+    std::array<std::vector<float>, 3> ws;
+    for (int a = 0; a < 3; ++a) ws[size_t(a)] = gaussianTaps(at.sigma[size_t(a)], half[size_t(a)]);
+    const int taps = (2 * half[0] + 1) * (2 * half[1] + 1) * (2 * half[2] + 1);
     const RangeTable rangeLut(o.rangeSigma);
     const bool joint = density && o.densitySigma > 0.0;
     const float invTwoDs2 = joint ? float(1.0 / (2.0 * o.densitySigma * o.densitySigma)) : 0.0f;
@@ -250,15 +275,18 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
         std::optional<FloatGrid::ConstAccessor> dacc;
         if (joint) dacc.emplace(density->getConstAccessor());
         thread_local Neighbourhood nb;
-        nb.stride = ak.stride;
+        nb.stride = stride;
+        nb.half = half;
         nb.gather(leaf.origin(), acc, dacc ? &*dacc : nullptr);
-        long tapOffset[125];
-        float tapWeight[125];
-        for (int dz = -2, t = 0; dz <= 2; ++dz)
-            for (int dy = -2; dy <= 2; ++dy)
-                for (int dx = -2; dx <= 2; ++dx, ++t) {
-                    tapOffset[t] = nb.offset(dx, dy, dz);
-                    tapWeight[t] = ws[2][dz + 2] * ws[1][dy + 2] * ws[0][dx + 2];
+        thread_local std::vector<long> tapOffset;
+        thread_local std::vector<float> tapWeight;
+        tapOffset.resize(size_t(taps));
+        tapWeight.resize(size_t(taps));
+        for (int dz = -half[2], t = 0; dz <= half[2]; ++dz)
+            for (int dy = -half[1]; dy <= half[1]; ++dy)
+                for (int dx = -half[0]; dx <= half[0]; ++dx, ++t) {
+                    tapOffset[size_t(t)] = nb.offset(dx, dy, dz);
+                    tapWeight[size_t(t)] = ws[2][size_t(dz + half[2])] * ws[1][size_t(dy + half[1])] * ws[0][size_t(dx + half[0])];
                 }
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const Coord l = it.getCoord() - leaf.origin();
@@ -266,7 +294,7 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
             const Vec3s n(nb.nx[ci], nb.ny[ci], nb.nz[ci]);
             // a zero normal has no direction: it takes the spatial mean of its non-zero neighbours
             const bool hasN = !(n == Vec3s(0.0f));
-            const Kernel k{nb, ci, n, tapOffset, tapWeight, rangeLut, invTwoDs2};
+            const Kernel k{nb, ci, n, tapOffset.data(), tapWeight.data(), taps, rangeLut, invTwoDs2};
             Vec3s sum;
             float wsum;
             if (hasN && !joint) k.accumulate<true, false>(sum, wsum); // the common case
@@ -279,54 +307,24 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
     return out;
 }
 
-/// The Gaussian cascade's anti-aliasing (SmoothOptions::prefilter): along each axis whose taps sit
-/// stride > 1 voxels apart, the taps read a copy of the input blurred by a Gaussian of `fraction`
-/// strides (every tap out to 3 sigma, masked, with the facing guard; renormalized), and the
-/// kernel's own sigma shrinks so that the two variances add up to the step's (at least a quarter
-/// stride is left to the kernel). Where no axis has a stride > 1 (or fraction is 0), the input and
-/// the kernel as they are.
-struct TapSource {
-    Vec3SGrid::ConstPtr taps;
-    AxisKernel kernel;
-};
-TapSource antiAliased(const Vec3SGrid& in, const AxisKernel& k, double fraction)
-{
-    TapSource src{in.copy(), k};
-    if (!(fraction > 0.0)) return src;
-    Vec3SGrid::Ptr blurred;
-    for (int a = 0; a < 3; ++a) {
-        if (k.stride[a] <= 1) continue;
-        const double pre = fraction * k.stride[a], full = k.sigma[a] * k.stride[a];
-        blurred = gaussianPass(blurred ? *blurred : in, a, 1, gaussianTaps(pre, int(std::ceil(3.0 * pre))));
-        const double quarter = 0.25 * k.stride[a];
-        src.kernel.sigma[a] = std::sqrt(std::max(full * full - pre * pre, quarter * quarter)) / k.stride[a];
-    }
-    if (!blurred) return src;
-    renormalize(*blurred, nullptr);
-    src.taps = blurred;
-    return src;
-}
-
 } // namespace
 
 Vec3SGrid::Ptr smoothLevel(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, const AxisKernel& k)
 {
     if (o.filter == Filter::Bilateral) return bilateral(in, density, o, k);
-    // per axis: the cascade's 5 taps at its stride (over the anti-aliased copy), or
-    // (gaussian-direct) every voxel out to 3 sigma, bounded by the active box (no active
-    // neighbour lies beyond it) and in double first, so a sigma far beyond any grid cannot
-    // overflow the int
+    // per axis: the cascade's taps (axisTaps), or (gaussian-direct) every voxel out to 3 sigma,
+    // bounded by the active box (no active neighbour lies beyond it) and in double first, so a
+    // sigma far beyond any grid cannot overflow the int
     const bool direct = o.filter == Filter::GaussianDirect;
-    const TapSource src = direct ? TapSource{in.copy(), k} : antiAliased(in, k, o.prefilter);
+    const AxisTaps t = axisTaps(k, o.denseTaps);
     const CoordBBox box = direct ? in.evalActiveVoxelBoundingBox() : CoordBBox();
     auto pass = [&](const Vec3SGrid& g, int a) {
-        const AxisKernel& kk = src.kernel;
-        if (!direct) return gaussianPass(g, a, kk.stride[a], gaussianTaps(kk.sigma[a], 2));
-        const double sigma = kk.sigma[a] * kk.stride[a];
+        if (!direct) return gaussianPass(g, a, t.stride[size_t(a)], gaussianTaps(t.sigma[size_t(a)], t.half[size_t(a)]));
+        const double sigma = k.sigma[a] * k.stride[a];
         const int R = int(std::clamp(std::ceil(3.0 * sigma), 1.0, double(std::clamp(box.dim()[a], 1, 1 << 24))));
         return gaussianPass(g, a, 1, gaussianTaps(sigma, R));
     };
-    auto x = pass(*src.taps, 0);
+    auto x = pass(in, 0);
     auto y = pass(*x, 1);
     x.reset();
     auto z = pass(*y, 2);

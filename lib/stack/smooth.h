@@ -1,6 +1,6 @@
 // exshade/stack/smooth.h — the multiscale stack of normal fields.
 // Contract: level 0 is given (the normalized gradient); level i+1 is level i filtered with a
-// 5-tap-per-axis kernel ("a trous"), so every level costs the same per voxel whatever its sigma.
+// 5- or 9-tap-per-axis kernel ("a trous"), so every level costs the same per voxel whatever its sigma.
 // Scales are world lengths, so the look does not depend on the sampling: the step from level i to
 // i+1 is a Gaussian of world sigma `scale * 2^i`, and level i's effective sigma is
 // scale * sqrt((4^i - 1) / 3) (scale, 2.24, 4.58, 9.22 scale, ...: about doubling per level).
@@ -12,8 +12,9 @@
 // dropped (Rusinkiewicz's guard for thin sheets). Each level is renormalized; where the weighted
 // sum cancels (|sum| < 1e-3 of the total weight) the level keeps level i's normal; zero normals
 // (no information) contribute nothing. Never NaN. Thread-safe: reads only its inputs.
-// The Gaussian cascade's sparse taps read a copy of the input blurred by half a stride
-// (SmoothOptions::prefilter), which removes most of their departure from a Gaussian.
+// Dense taps (the default, SmoothOptions::denseTaps): where a step's sigma exceeds 1.5 voxels, 9
+// taps an axis at half the stride instead (stride max(1, round(sigma / 2)), the same 2 sigma
+// reach), which removes most of the sparse comb's departure from a Gaussian.
 // `gaussian-direct` is the same cascade with every tap (stride 1, out to 3 sigma, at most the
 // active box's extent): cost grows with sigma, and it has none of the sparse taps' departures
 // from a Gaussian, which exaggerated shading's gain makes visible as a grid-aligned mottling on
@@ -41,11 +42,10 @@ struct SmoothOptions {
     double scale = 0.0;        ///< world sigma of level 1 (0: automatic, defaultScale of the visible set)
     double rangeSigma = 0.5;   ///< bilateral: sigma on |n - n'| (unit normals: 0..2)
     double densitySigma = 0.0; ///< bilateral, joint: sigma on density differences (0: off)
-    /// the Gaussian cascade's anti-aliasing: along an axis whose taps sit stride > 1 voxels apart,
-    /// they read the input blurred by a Gaussian of this many strides, and the kernel narrows so
-    /// the variances add up (0: off, the sparse taps as they are). The bilateral filter ignores
-    /// it: a Gaussian blur there rounds off the creases the bilateral keeps (docs/LOOK.md).
-    double prefilter = 0.5;
+    /// where a step's sigma exceeds 1.5 voxels, its taps: 9 an axis at half the stride (dense, the
+    /// default) or the 5 at the stride (sparse; faster, but a grid-aligned mottling on smooth
+    /// surfaces under exaggerated shading, docs/LOOK.md)
+    bool denseTaps = true;
     void validate() const;
 };
 

@@ -65,7 +65,7 @@ void writeStack(const std::string& path, const Stack& s)
     meta.insertMeta("exshade_scale", DoubleMetadata(in.scale));
     meta.insertMeta("exshade_range_sigma", DoubleMetadata(in.rangeSigma));
     meta.insertMeta("exshade_density_sigma", DoubleMetadata(in.densitySigma));
-    meta.insertMeta("exshade_prefilter", DoubleMetadata(in.prefilter));
+    meta.insertMeta("exshade_dense_taps", BoolMetadata(in.denseTaps));
     meta.insertMeta("exshade_level_sigmas", StringMetadata(joinDoubles(in.levelSigmas)));
     meta.insertMeta("exshade_source", StringMetadata(in.source));
     meta.insertMeta("exshade_tool_version", StringMetadata(in.toolVersion));
@@ -155,7 +155,7 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     in.scale = metaOr<double, DoubleMetadata>(*meta, "exshade_scale", defaults.scale);
     in.rangeSigma = metaOr<double, DoubleMetadata>(*meta, "exshade_range_sigma", defaults.rangeSigma);
     in.densitySigma = metaOr<double, DoubleMetadata>(*meta, "exshade_density_sigma", defaults.densitySigma);
-    in.prefilter = metaOr<double, DoubleMetadata>(*meta, "exshade_prefilter", 0.0); // older stacks had none
+    in.denseTaps = metaOr<bool, BoolMetadata>(*meta, "exshade_dense_taps", false); // older stacks: sparse
     in.levelSigmas = splitDoubles(path, "exshade_level_sigmas", metaOr<std::string, StringMetadata>(*meta, "exshade_level_sigmas", ""));
     in.source = metaOr<std::string, StringMetadata>(*meta, "exshade_source", "");
     in.toolVersion = metaOr<std::string, StringMetadata>(*meta, "exshade_tool_version", "");
@@ -177,7 +177,6 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     // make a NaN transfer function, a NaN up a NaN camera)
     const std::pair<const char*, double> numbers[] = {
         {"exshade_scale", in.scale}, {"exshade_range_sigma", in.rangeSigma}, {"exshade_density_sigma", in.densitySigma},
-        {"exshade_prefilter", in.prefilter},
         {"exshade_threshold_lo", in.thresholdLo}, {"exshade_threshold_hi", in.thresholdHi},
         {"exshade_value_min", in.valueMin}, {"exshade_value_max", in.valueMax}, {"exshade_value_otsu", in.otsu},
         {"exshade_visible_p01", in.p01}, {"exshade_visible_p50", in.p50}, {"exshade_visible_p99", in.p99},

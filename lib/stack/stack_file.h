@@ -27,8 +27,8 @@ struct StackInfo {
     // falls back to these when a file lacks the key
     double scale = SmoothOptions{}.scale; ///< world sigma of level 1 (the smoothing scale; 0: not recorded)
     double rangeSigma = SmoothOptions{}.rangeSigma, densitySigma = SmoothOptions{}.densitySigma;
-    /// the cascades' prefilter in strides; a file without the key predates it: 0 (none)
-    double prefilter = SmoothOptions{}.prefilter;
+    /// the cascade's dense taps (SmoothOptions::denseTaps); a file without the key predates them: sparse
+    bool denseTaps = SmoothOptions{}.denseTaps;
     std::vector<double> levelSigmas;   ///< effective spatial sigma of each level, world units
     std::array<double, 3> up{0.0, 1.0, 0.0};   ///< world "up" for the default camera
     std::string frame = "none";        ///< the world frame: "RAS" (anatomical) or "none" (docs/FRAMES.md)

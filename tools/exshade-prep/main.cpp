@@ -96,9 +96,9 @@ cli::CommandLine commandLine(Cli& c)
               [&sm](const std::string& v) { sm.scale = parseDouble("--scale", v, 1e-30, 1e30); },
               "1/256 of the diagonal of the visible set's bounding box, at least one voxel");
     cl.number("--range-sigma", "R", "bilateral: sigma on |n - n'|", sm.rangeSigma, 1e-3, 10.0);
-    cl.number("--prefilter", "F", "gaussian: anti-aliasing; where the cascade's taps sit stride > 1 voxels "
-                                  "apart they read the input blurred by a Gaussian of F strides; 0 = off",
-              sm.prefilter, 0.0, 0.9);
+    cl.flag("--sparse-taps", "the cascade's 5 taps an axis at the full stride, not 9 at half of it where a step's "
+                             "sigma exceeds 1.5 voxels: faster, but a grid-aligned mottling on smooth surfaces",
+            [&sm] { sm.denseTaps = false; });
     cl.option("--density-sigma", "D", "bilateral: also weight by density differences",
               [&sm](const std::string& v) { sm.densitySigma = parseDouble("--density-sigma", v, 0.0, 1e30); }, "off");
 
