@@ -145,17 +145,17 @@ done
 mosaic washout.png 6 washout-inia19-lit.png washout-inia19-earlier.png washout-inia19-default.png \
   washout-ct-head-lit.png washout-ct-head-earlier.png washout-ct-head-default.png
 figure washout.png "INIA19 and the head CT: lit, the earlier default (a = 4, a_b = 4, g = 2, unit light: the light-facing surfaces flat white, docs/LOOK.md's washout) and the default (a = 8, a_b = 1, g = 3, raw light)"
-# 8. the sphere's mottling: the cascade's sparse taps (bilateral, the default, and gaussian without
-# its prefilter) against the prefiltered Gaussian cascade and every tap
-prep sphere-gaussian-sparse out/look/sphere-src.vdb --filter gaussian --prefilter 0
+# 8. the sphere's mottling: the cascade's sparse taps against its dense taps (the default), for
+# the bilateral and the Gaussian filter
+prep sphere-sparse out/look/sphere-src.vdb --sparse-taps
+prep sphere-gaussian-sparse out/look/sphere-src.vdb --filter gaussian --sparse-taps
 prep sphere-gaussian out/look/sphere-src.vdb --filter gaussian
-prep sphere-direct out/look/sphere-src.vdb --filter gaussian-direct
 render sphere mottling-lit.png --shading lit
+render sphere-sparse mottling-bilateral-sparse.png
 render sphere mottling-bilateral.png
 render sphere-gaussian-sparse mottling-gaussian-sparse.png
 render sphere-gaussian mottling-gaussian.png
-render sphere-direct mottling-direct.png
-mosaic mottling.png 5 mottling-lit.png mottling-bilateral.png mottling-gaussian-sparse.png mottling-gaussian.png mottling-direct.png
-figure mottling.png "The 64³ sphere: lit, then exaggerated (default) from bilateral levels (the default), Gaussian levels without the prefilter (--prefilter 0), Gaussian levels (prefilter 0.5, the default) and Gaussian levels with every tap (--filter gaussian-direct): the grid-aligned mottling is the smoothing cascade's sparse taps, which the prefilter and every tap remove for Gaussian levels"
+mosaic mottling.png 5 mottling-lit.png mottling-bilateral-sparse.png mottling-bilateral.png mottling-gaussian-sparse.png mottling-gaussian.png
+figure mottling.png "The 64³ sphere: lit, then exaggerated (default) from bilateral levels with sparse taps (--sparse-taps) and dense taps (the default), and from Gaussian levels with sparse and dense taps: the grid-aligned mottling is the cascade's sparse taps"
 mv "$MD.tmp" "$MD"
 echo "wrote $MD and docs/gallery/"

@@ -231,6 +231,34 @@ TEST(Levels, EveryTapOrDenseTapsKeepASpheresLevelsRadialWhereTheSparseTapsDoNot)
     }
 }
 
+TEST(Levels, TheBilateralKernelGivesTheSameLevelsWithAndWithoutAvx2)
+{
+    // the row kernel is built for AVX2 + FMA and for the baseline; EXSHADE_NO_AVX2 picks the second
+    // (on a machine without AVX2 both runs take it). Plain and joint, dense and sparse taps.
+    const auto vol = grids::sample(grids::torus(), {48, 48, 48});
+    for (bool dense : {true, false})
+        for (double ds : {0.0, 0.1}) {
+            stack::PrepOptions o;
+            o.smooth.filter = stack::Filter::Bilateral;
+            o.smooth.denseTaps = dense;
+            o.smooth.densitySigma = ds;
+            ::unsetenv("EXSHADE_NO_AVX2");
+            const auto a = stack::prepare(vol, o).stack.levels;
+            ::setenv("EXSHADE_NO_AVX2", "1", 1);
+            const auto b = stack::prepare(vol, o).stack.levels;
+            ::unsetenv("EXSHADE_NO_AVX2");
+            ASSERT_EQ(a.size(), b.size());
+            for (size_t L = 1; L < a.size(); ++L) {
+                auto bb = b[L]->getConstAccessor();
+                size_t n = 0;
+                for (auto it = a[L]->cbeginValueOn(); it; ++it, ++n)
+                    ASSERT_LT((*it - bb.getValue(it.getCoord())).length(), 1e-5f)
+                        << "level " << L << (dense ? " dense" : " sparse") << " density sigma " << ds;
+                ASSERT_GT(n, 1000u);
+            }
+        }
+}
+
 TEST(Levels, APlaneKeepsItsNormalAtEveryLevelForBothFilters)
 {
     // rho = 0.5 + 0.5 y: all normals are +y; smoothing must not move them (n_i = n_{i+1}).

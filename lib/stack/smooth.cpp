@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 #include <optional>
+#include <cstdlib>
+#include <cstring>
 #include <vector>
 
 namespace exshade::stack {
@@ -95,27 +97,6 @@ Vec3SGrid::Ptr emptyLike(const Vec3SGrid& in)
     out->setVectorType(VEC_COVARIANT_NORMALIZE);
     return out;
 }
-
-/// The range weight of the bilateral filters, exp(-|n - n'|^2 / (2 sigma_r^2)) on unit normals,
-/// where |n - n'|^2 = 2 (1 - c) with c = n.n', tabulated over c in [0, 1] (c <= 0 is dropped by the
-/// facing guard before it is looked up).
-constexpr int kLut = 1024; ///< entries of the range-weight table
-struct RangeTable {
-    std::array<float, kLut + 2> w;
-    explicit RangeTable(double rangeSigma)
-    {
-        for (int i = 0; i <= kLut + 1; ++i) {
-            const double c = std::min(1.0, double(i) / kLut);
-            w[size_t(i)] = float(std::exp(-2.0 * (1.0 - c) / (2.0 * rangeSigma * rangeSigma)));
-        }
-    }
-    float operator()(float c) const
-    {
-        const float f = std::clamp(c, 0.0f, 1.0f) * kLut;
-        const int i0 = int(f);
-        return w[size_t(i0)] + (f - float(i0)) * (w[size_t(i0) + 1] - w[size_t(i0)]);
-    }
-};
 
 /// One separable Gaussian pass along `axis`, masked, with the facing guard: taps d = -R .. R
 /// (w.size() = 2R + 1) at d * stride voxels: the cascade's taps (axisTaps), or gaussian-direct's
@@ -216,47 +197,108 @@ struct Neighbourhood {
     }
 };
 
-/// The taps of one voxel over a gathered neighbourhood, branch-light: a tap with no normal
-/// (stored as zero) or one facing away (c <= 0) gets weight 0.
-struct Kernel {
-    const Neighbourhood& nb;
-    size_t ci;
-    Vec3s n;
+/// A leaf's taps, the same for each of its voxels: buffer offsets and spatial weights; the range
+/// weight's 1 / sigma_r^2 and the joint density weight's 1 / (2 sigma_d^2) (0: not joint).
+struct RowTaps {
     const long* offset;
     const float* spatial;
     int taps;
-    const RangeTable& lut;
-    float invTwoDs2;
-
-    template<bool HasN, bool Joint>
-    void accumulate(Vec3s& sum, float& wsum) const
-    {
-        const float *X = nb.nx.data() + ci, *Y = nb.ny.data() + ci, *Z = nb.nz.data() + ci;
-        const float rho0 = Joint ? nb.rho[ci] : 0.0f;
-        float sx = 0, sy = 0, sz = 0, ws = 0;
-        for (int t = 0; t < taps; ++t) {
-            const long o = offset[t];
-            const float mx = X[o], my = Y[o], mz = Z[o];
-            float w = spatial[t];
-            if (HasN) {
-                const float c = mx * n[0] + my * n[1] + mz * n[2];
-                w = c > 0.0f ? w * lut(c) : 0.0f;
-            } else {
-                w = (mx != 0.0f || my != 0.0f || mz != 0.0f) ? w : 0.0f;
-            }
-            if (Joint) {
-                const float dr = nb.rho[ci + o] - rho0;
-                w *= std::exp(-dr * dr * invTwoDs2);
-            }
-            sx += w * mx;
-            sy += w * my;
-            sz += w * mz;
-            ws += w;
-        }
-        sum = Vec3s(sx, sy, sz);
-        wsum = ws;
-    }
+    float invRs2, invTwoDs2;
 };
+
+// eight floats (or ints) as one value: GCC's and clang's vector extension; one register with AVX2,
+// two without
+// (the helpers are inlined into each build of the row kernel, so no vector crosses a call: GCC's
+// note that such a call's ABI would differ without AVX does not apply)
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+#define EXSHADE_VEC_INLINE inline __attribute__((always_inline))
+typedef float F8 __attribute__((vector_size(32)));
+typedef int32_t I8 __attribute__((vector_size(32)));
+
+EXSHADE_VEC_INLINE F8 load8(const float* p)
+{
+    F8 v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+EXSHADE_VEC_INLINE F8 splat8(float x) { return F8{x, x, x, x, x, x, x, x}; }
+EXSHADE_VEC_INLINE F8 select8(I8 mask, F8 a) { return (F8)((I8)a & mask); } ///< a where mask, else 0
+
+/// exp(x) for x <= 0 as (1 + x/1024)^1024, x clamped to -80: ten multiplies, a relative error below
+/// x^2 / 2048 (0.8% at the range kernel's far end, exp(-4) at sigma_r = 0.5) and no denormal on
+/// the way.
+EXSHADE_VEC_INLINE F8 expNonPositive(F8 x)
+{
+    const F8 lo = splat8(-80.0f);
+    const I8 below = x < lo;
+    x = (F8)(((I8)x & ~below) | ((I8)lo & below));
+    F8 b = splat8(1.0f) + x * splat8(1.0f / 1024.0f);
+    for (int i = 0; i < 10; ++i) b *= b; // ^1024
+    return b;
+}
+
+/// One row of 8 voxels along x (contiguous in the buffer from ci0) through all taps at once, each
+/// lane one voxel. A lane whose centre has a normal weights a tap by the range term
+/// exp(-|n - n'|^2 / (2 sigma_r^2)) = exp((c - 1) / sigma_r^2) for unit normals, c = n.n', and
+/// drops it when c <= 0 (facing away, or no normal); a lane without one (zero: no information)
+/// takes the spatial mean of the taps that have a normal. Joint: times
+/// exp(-(rho - rho')^2 / (2 sigma_d^2)). out: 8 sums x, y, z, then 8 weights.
+template<bool Joint>
+inline __attribute__((always_inline)) void rowBody(const Neighbourhood& nb, size_t ci0, const RowTaps& rt, float* out)
+{
+    const float *NX = nb.nx.data() + ci0, *NY = nb.ny.data() + ci0, *NZ = nb.nz.data() + ci0;
+    const float* RH = Joint ? nb.rho.data() + ci0 : nullptr;
+    const F8 zero = splat8(0.0f), one = splat8(1.0f), invRs2 = splat8(rt.invRs2), invTwoDs2 = splat8(rt.invTwoDs2);
+    const F8 cx = load8(NX), cy = load8(NY), cz = load8(NZ);
+    const I8 has = (cx != zero) | (cy != zero) | (cz != zero);
+    const F8 r0 = Joint ? load8(RH) : zero;
+    F8 sx = zero, sy = zero, sz = zero, ws = zero;
+    for (int t = 0; t < rt.taps; ++t) {
+        const long o = rt.offset[t];
+        const F8 mx = load8(NX + o), my = load8(NY + o), mz = load8(NZ + o);
+        const F8 c = mx * cx + my * cy + mz * cz;
+        F8 arg = select8(has, (c - one) * invRs2);
+        if (Joint) {
+            const F8 dr = load8(RH + o) - r0;
+            arg -= dr * dr * invTwoDs2;
+        }
+        const I8 facing = c > zero;
+        const I8 present = (mx * mx + my * my + mz * mz) > zero;
+        const I8 keep = (has & facing) | (~has & present);
+        const F8 w = select8(keep, splat8(rt.spatial[t]) * expNonPositive(arg));
+        sx += w * mx;
+        sy += w * my;
+        sz += w * mz;
+        ws += w;
+    }
+    std::memcpy(out, &sx, sizeof sx);
+    std::memcpy(out + 8, &sy, sizeof sy);
+    std::memcpy(out + 16, &sz, sizeof sz);
+    std::memcpy(out + 24, &ws, sizeof ws);
+}
+
+// the row kernel built twice, for AVX2 + FMA (one row is one register) and for the baseline,
+// chosen once at run time
+template<bool Joint>
+__attribute__((target("avx2,fma"))) void rowAvx2(const Neighbourhood& nb, size_t ci0, const RowTaps& rt, float* out)
+{
+    rowBody<Joint>(nb, ci0, rt, out);
+}
+template<bool Joint>
+void rowBaseline(const Neighbourhood& nb, size_t ci0, const RowTaps& rt, float* out)
+{
+    rowBody<Joint>(nb, ci0, rt, out);
+}
+/// Whether the AVX2 build runs: the CPU has AVX2 and FMA, and EXSHADE_NO_AVX2 is not set (so the
+/// tests can run the baseline build on any machine; asked once per filter application).
+bool useAvx2()
+{
+    if (const char* off = std::getenv("EXSHADE_NO_AVX2"); off && *off) return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
 
 Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const SmoothOptions& o, const AxisKernel& ak)
 {
@@ -264,8 +306,8 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
     const std::array<int, 3> stride = at.stride, half = at.half;
     std::array<std::vector<float>, 3> ws;
     for (int a = 0; a < 3; ++a) ws[size_t(a)] = gaussianTaps(at.sigma[size_t(a)], half[size_t(a)]);
-    const int taps = (2 * half[0] + 1) * (2 * half[1] + 1) * (2 * half[2] + 1);
-    const RangeTable rangeLut(o.rangeSigma);
+    const float invRs2 = float(1.0 / (o.rangeSigma * o.rangeSigma));
+    const bool avx2 = useAvx2();
     const bool joint = density && o.densitySigma > 0.0;
     const float invTwoDs2 = joint ? float(1.0 / (2.0 * o.densitySigma * o.densitySigma)) : 0.0f;
     auto out = emptyLike(in);
@@ -280,29 +322,32 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
         nb.gather(leaf.origin(), acc, dacc ? &*dacc : nullptr);
         thread_local std::vector<long> tapOffset;
         thread_local std::vector<float> tapWeight;
-        tapOffset.resize(size_t(taps));
-        tapWeight.resize(size_t(taps));
-        for (int dz = -half[2], t = 0; dz <= half[2]; ++dz)
+        tapOffset.clear();
+        tapWeight.clear();
+        for (int dz = -half[2]; dz <= half[2]; ++dz)
             for (int dy = -half[1]; dy <= half[1]; ++dy)
-                for (int dx = -half[0]; dx <= half[0]; ++dx, ++t) {
-                    tapOffset[size_t(t)] = nb.offset(dx, dy, dz);
-                    tapWeight[size_t(t)] = ws[2][size_t(dz + half[2])] * ws[1][size_t(dy + half[1])] * ws[0][size_t(dx + half[0])];
+                for (int dx = -half[0]; dx <= half[0]; ++dx) {
+                    tapOffset.push_back(nb.offset(dx, dy, dz));
+                    tapWeight.push_back(ws[2][size_t(dz + half[2])] * ws[1][size_t(dy + half[1])] * ws[0][size_t(dx + half[0])]);
                 }
-        for (auto it = leaf.beginValueOn(); it; ++it) {
-            const Coord l = it.getCoord() - leaf.origin();
-            const size_t ci = nb.at(nb.index(0, l[0], 0), nb.index(1, l[1], 0), nb.index(2, l[2], 0));
-            const Vec3s n(nb.nx[ci], nb.ny[ci], nb.nz[ci]);
-            // a zero normal has no direction: it takes the spatial mean of its non-zero neighbours
-            const bool hasN = !(n == Vec3s(0.0f));
-            const Kernel k{nb, ci, n, tapOffset.data(), tapWeight.data(), taps, rangeLut, invTwoDs2};
-            Vec3s sum;
-            float wsum;
-            if (hasN && !joint) k.accumulate<true, false>(sum, wsum); // the common case
-            else if (hasN) k.accumulate<true, true>(sum, wsum);
-            else if (!joint) k.accumulate<false, false>(sum, wsum);
-            else k.accumulate<false, true>(sum, wsum);
-            it.setValue(finish(sum, wsum, n));
-        }
+        const RowTaps rt{tapOffset.data(), tapWeight.data(), int(tapOffset.size()), invRs2, invTwoDs2};
+        auto row = joint ? (avx2 ? rowAvx2<true> : rowBaseline<true>) : (avx2 ? rowAvx2<false> : rowBaseline<false>);
+        const auto& mask = leaf.getValueMask();
+        float sums[32];
+        for (int z = 0; z < 8; ++z)
+            for (int y = 0; y < 8; ++y) {
+                bool any = false;
+                for (int x = 0; x < 8 && !any; ++x) any = mask.isOn(unsigned(x << 6 | y << 3 | z));
+                if (!any) continue;
+                const size_t ci0 = nb.at(nb.index(0, 0, 0), nb.index(1, y, 0), nb.index(2, z, 0));
+                row(nb, ci0, rt, sums);
+                for (int x = 0; x < 8; ++x) {
+                    const unsigned n = unsigned(x << 6 | y << 3 | z);
+                    if (!mask.isOn(n)) continue;
+                    const Vec3s centre(nb.nx[ci0 + x], nb.ny[ci0 + x], nb.nz[ci0 + x]);
+                    leaf.setValueOnly(n, finish(Vec3s(sums[x], sums[8 + x], sums[16 + x]), sums[24 + x], centre));
+                }
+            }
     });
     return out;
 }
