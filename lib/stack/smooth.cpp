@@ -174,19 +174,45 @@ struct Neighbourhood {
         ny.resize(total);
         nz.resize(total);
         if (dacc) rho.resize(total);
-        size_t i = 0;
+        // row by row along x; within a row, runs of consecutive coordinates (the whole row, or the
+        // 8-voxel blocks of a wide stride) are copied leaf by leaf, with one accessor probe a
+        // leaf; where no leaf holds a run's voxels (a tile or the background) each is probed
+        auto put = [&](size_t i, const Coord& p, bool on, Vec3s m) {
+            if (!on || m == Vec3s(0.0f)) on = false, m = Vec3s(0.0f);
+            nx[i] = m[0];
+            ny[i] = m[1];
+            nz[i] = m[2];
+            if (dacc) rho[i] = on ? dacc->getValue(p) : 0.0f;
+        };
+        const int run = stride[0] < 8 ? len[0] : 8;
         for (int z = 0; z < len[2]; ++z)
-            for (int y = 0; y < len[1]; ++y)
-                for (int x = 0; x < len[0]; ++x, ++i) {
-                    const Coord p(origin[0] + globalOffset(0, x), origin[1] + globalOffset(1, y), origin[2] + globalOffset(2, z));
-                    Vec3s m;
-                    const bool on = acc.probeValue(p, m) && !(m == Vec3s(0.0f));
-                    if (!on) m = Vec3s(0.0f);
-                    nx[i] = m[0];
-                    ny[i] = m[1];
-                    nz[i] = m[2];
-                    if (dacc) rho[i] = on ? dacc->getValue(p) : 0.0f;
+            for (int y = 0; y < len[1]; ++y) {
+                const int gy = origin[1] + globalOffset(1, y), gz = origin[2] + globalOffset(2, z);
+                const size_t row = at(0, y, z);
+                for (int x0 = 0; x0 < len[0]; x0 += run) {
+                    int x = x0;
+                    while (x < x0 + run) {
+                        const int gx = origin[0] + globalOffset(0, x);
+                        const Coord p(gx, gy, gz);
+                        const int n = std::min(x0 + run - x, 8 - (gx & 7)); // voxels left in this leaf
+                        if (const auto* leaf = acc.probeConstLeaf(p)) {
+                            for (int k = 0; k < n; ++k) {
+                                const Coord q(gx + k, gy, gz);
+                                const Index o = Vec3STree::LeafNodeType::coordToOffset(q);
+                                put(row + size_t(x + k), q, leaf->isValueOn(o), leaf->getValue(o));
+                            }
+                        } else {
+                            for (int k = 0; k < n; ++k) {
+                                const Coord q(gx + k, gy, gz);
+                                Vec3s m;
+                                const bool on = acc.probeValue(q, m);
+                                put(row + size_t(x + k), q, on, m);
+                            }
+                        }
+                        x += n;
+                    }
                 }
+            }
     }
     size_t at(int x, int y, int z) const { return (size_t(z) * len[1] + y) * len[0] + x; }
     /// The buffer offset of tap (dx, dy, dz) from its centre: the same for every voxel of the leaf.
@@ -210,7 +236,9 @@ struct RowTaps {
 // two without
 // (the helpers are inlined into each build of the row kernel, so no vector crosses a call: GCC's
 // note that such a call's ABI would differ without AVX does not apply)
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(__clang__)
+#pragma clang diagnostic ignored "-Wpsabi"
+#elif defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 #define EXSHADE_VEC_INLINE inline __attribute__((always_inline))

@@ -46,9 +46,13 @@ def main():
     cases = [("Colin27 ch2bet (1 mm)", COLIN, e, f) for e in ("cd", "cd4", "lr4d", "bspline") for f in ("gaussian", "bilateral")]
     cases += [("Colin27 ch2better (0.5 mm)", COLIN_HALF_MM, "bspline", f) for f in ("gaussian", "bilateral")]
     cases += [("sparse 512^3", sparse_scene(), "bspline", f) for f in ("gaussian", "bilateral")]
+    # the cascade's sparse taps (--sparse-taps) beside the default dense ones, for the default filter
+    cases += [(n, i, "bspline", "bilateral --sparse-taps") for n, i in
+              (("Colin27 ch2bet (1 mm)", COLIN), ("Colin27 ch2better (0.5 mm)", COLIN_HALF_MM))]
     results = {}
     for name, inp, est, filt in cases:
-        r = prep(inp, ["--estimator", est, "--filter", filt, "--levels", "4"], out)
+        words = filt.split()
+        r = prep(inp, ["--estimator", est, "--filter", words[0], "--levels", "4"] + words[1:], out)
         results[(name, est, filt)] = r
         print("| %s | %s | %s | 4 | %d | %d | %.2f | %.2f | %.0f | %.0f | %.1f | %.1f |" % (
             name, est, filt, r["visible"], r["stored"], r["total"], r["smooth"], 1e9 * r["total"] / r["stored"],
