@@ -8,13 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#if defined(__GNUC__)
-#define EXSHADE_ALWAYS_INLINE inline __attribute__((always_inline))
-#define EXSHADE_NOINLINE __attribute__((noinline))
-#else
-#define EXSHADE_ALWAYS_INLINE inline
-#define EXSHADE_NOINLINE
-#endif
+#include "common/inline.h"
 
 namespace exshade::render {
 

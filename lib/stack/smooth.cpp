@@ -1,5 +1,6 @@
 #include "stack/smooth.h"
 #include "common/error.h"
+#include "common/inline.h"
 #include "common/names.h"
 #include <openvdb/tree/LeafManager.h>
 #include <algorithm>
@@ -130,19 +131,17 @@ Vec3SGrid::Ptr gaussianPass(const Vec3SGrid& in, int axis, int stride, const std
     return out;
 }
 
-/// Every value of `g` scaled to unit length, in place (values shorter than 1e-6 become zero: no
-/// information). `fallback` (optional): where the length is below 1e-3, its value instead.
-void renormalize(Vec3SGrid& g, const Vec3SGrid* fallback)
+/// Every value of `g` scaled to unit length, in place; where its length is below 1e-3 (the mean
+/// cancelled), `fallback`'s value instead.
+void renormalize(Vec3SGrid& g, const Vec3SGrid& fallback)
 {
     tree::LeafManager<Vec3STree> leaves(g.tree());
     leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
-        std::optional<Vec3SGrid::ConstAccessor> acc;
-        if (fallback) acc.emplace(fallback->getConstAccessor());
+        auto acc = fallback.getConstAccessor();
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const Vec3s v = *it;
             const float len = v.length();
-            if (acc) it.setValue(len > 1e-3f ? v / len : acc->getValue(it.getCoord()));
-            else it.setValue(len > 1e-6f ? v / len : Vec3s(0.0f));
+            it.setValue(len > 1e-3f ? v / len : acc.getValue(it.getCoord()));
         }
     });
 }
@@ -166,9 +165,14 @@ struct Neighbourhood {
         return stride[a] < 8 ? idx - half[a] * stride[a] : (idx % 8) + (idx / 8 - half[a]) * stride[a];
     }
 
-    void gather(const Coord& origin, const Vec3SGrid::ConstAccessor& acc, const FloatGrid::ConstAccessor* dacc)
+    Neighbourhood() = default;
+    Neighbourhood(const std::array<int, 3>& s, const std::array<int, 3>& h) : stride(s), half(h)
     {
         for (int a = 0; a < 3; ++a) len[a] = stride[a] < 8 ? 8 + 2 * half[a] * stride[a] : 8 * (2 * half[a] + 1);
+    }
+
+    void gather(const Coord& origin, const Vec3SGrid::ConstAccessor& acc, const FloatGrid::ConstAccessor* dacc)
+    {
         const size_t total = size_t(len[0]) * len[1] * len[2];
         nx.resize(total);
         ny.resize(total);
@@ -241,23 +245,22 @@ struct RowTaps {
 #elif defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
-#define EXSHADE_VEC_INLINE inline __attribute__((always_inline))
 typedef float F8 __attribute__((vector_size(32)));
 typedef int32_t I8 __attribute__((vector_size(32)));
 
-EXSHADE_VEC_INLINE F8 load8(const float* p)
+EXSHADE_ALWAYS_INLINE F8 load8(const float* p)
 {
     F8 v;
     std::memcpy(&v, p, sizeof v);
     return v;
 }
-EXSHADE_VEC_INLINE F8 splat8(float x) { return F8{x, x, x, x, x, x, x, x}; }
-EXSHADE_VEC_INLINE F8 select8(I8 mask, F8 a) { return (F8)((I8)a & mask); } ///< a where mask, else 0
+EXSHADE_ALWAYS_INLINE F8 splat8(float x) { return F8{x, x, x, x, x, x, x, x}; }
+EXSHADE_ALWAYS_INLINE F8 select8(I8 mask, F8 a) { return (F8)((I8)a & mask); } ///< a where mask, else 0
 
 /// exp(x) for x <= 0 as (1 + x/1024)^1024, x clamped to -80: ten multiplies, a relative error below
 /// x^2 / 2048 (0.8% at the range kernel's far end, exp(-4) at sigma_r = 0.5) and no denormal on
 /// the way.
-EXSHADE_VEC_INLINE F8 expNonPositive(F8 x)
+EXSHADE_ALWAYS_INLINE F8 expNonPositive(F8 x)
 {
     const F8 lo = splat8(-80.0f);
     const I8 below = x < lo;
@@ -274,7 +277,7 @@ EXSHADE_VEC_INLINE F8 expNonPositive(F8 x)
 /// takes the spatial mean of the taps that have a normal. Joint: times
 /// exp(-(rho - rho')^2 / (2 sigma_d^2)). out: 8 sums x, y, z, then 8 weights.
 template<bool Joint>
-inline __attribute__((always_inline)) void rowBody(const Neighbourhood& nb, size_t ci0, const RowTaps& rt, float* out)
+EXSHADE_ALWAYS_INLINE void rowBody(const Neighbourhood& nb, size_t ci0, const RowTaps& rt, float* out)
 {
     const float *NX = nb.nx.data() + ci0, *NY = nb.ny.data() + ci0, *NZ = nb.nz.data() + ci0;
     const float* RH = Joint ? nb.rho.data() + ci0 : nullptr;
@@ -338,6 +341,18 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
     const bool avx2 = useAvx2();
     const bool joint = density && o.densitySigma > 0.0;
     const float invTwoDs2 = joint ? float(1.0 / (2.0 * o.densitySigma * o.densitySigma)) : 0.0f;
+    // the buffer's layout and so each tap's offset into it are the same for every leaf
+    const Neighbourhood layout(stride, half);
+    std::vector<long> tapOffset;
+    std::vector<float> tapWeight;
+    for (int dz = -half[2]; dz <= half[2]; ++dz)
+        for (int dy = -half[1]; dy <= half[1]; ++dy)
+            for (int dx = -half[0]; dx <= half[0]; ++dx) {
+                tapOffset.push_back(layout.offset(dx, dy, dz));
+                tapWeight.push_back(ws[2][size_t(dz + half[2])] * ws[1][size_t(dy + half[1])] * ws[0][size_t(dx + half[0])]);
+            }
+    const RowTaps rt{tapOffset.data(), tapWeight.data(), int(tapOffset.size()), invRs2, invTwoDs2};
+    auto row = joint ? (avx2 ? rowAvx2<true> : rowBaseline<true>) : (avx2 ? rowAvx2<false> : rowBaseline<false>);
     auto out = emptyLike(in);
     tree::LeafManager<Vec3STree> leaves(out->tree());
     leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
@@ -345,21 +360,10 @@ Vec3SGrid::Ptr bilateral(const Vec3SGrid& in, const FloatGrid* density, const Sm
         std::optional<FloatGrid::ConstAccessor> dacc;
         if (joint) dacc.emplace(density->getConstAccessor());
         thread_local Neighbourhood nb;
-        nb.stride = stride;
-        nb.half = half;
+        nb.stride = layout.stride; // the layout, with the buffers this thread already holds
+        nb.half = layout.half;
+        nb.len = layout.len;
         nb.gather(leaf.origin(), acc, dacc ? &*dacc : nullptr);
-        thread_local std::vector<long> tapOffset;
-        thread_local std::vector<float> tapWeight;
-        tapOffset.clear();
-        tapWeight.clear();
-        for (int dz = -half[2]; dz <= half[2]; ++dz)
-            for (int dy = -half[1]; dy <= half[1]; ++dy)
-                for (int dx = -half[0]; dx <= half[0]; ++dx) {
-                    tapOffset.push_back(nb.offset(dx, dy, dz));
-                    tapWeight.push_back(ws[2][size_t(dz + half[2])] * ws[1][size_t(dy + half[1])] * ws[0][size_t(dx + half[0])]);
-                }
-        const RowTaps rt{tapOffset.data(), tapWeight.data(), int(tapOffset.size()), invRs2, invTwoDs2};
-        auto row = joint ? (avx2 ? rowAvx2<true> : rowBaseline<true>) : (avx2 ? rowAvx2<false> : rowBaseline<false>);
         const auto& mask = leaf.getValueMask();
         float sums[32];
         for (int z = 0; z < 8; ++z)
@@ -402,7 +406,7 @@ Vec3SGrid::Ptr smoothLevel(const Vec3SGrid& in, const FloatGrid* density, const 
     x.reset();
     auto z = pass(*y, 2);
     // renormalize, with the fallback to the input normal where the mean cancelled
-    renormalize(*z, &in);
+    renormalize(*z, in);
     return z;
 }
 
