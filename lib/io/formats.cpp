@@ -152,10 +152,13 @@ Volume readNifti(const std::string& path)
         // (up to what the header needs, so a gzip bomb costs no more than the volume itself).
         gzFile f = gzopen(dataFile.c_str(), "rb");
         if (!f) throw FileError(path, "cannot open " + which);
-        std::vector<char> buf(1 << 20);
+        // a 64 KiB scratch buffer, left uninitialized: gzread fills it (zeroing 1 MiB per file
+        // was a third of the fuzzer's time per input)
+        constexpr unsigned kChunk = 1u << 16;
+        const std::unique_ptr<char[]> buf(new char[kChunk]);
         double total = 0;
         int n = 0;
-        while (total < need && (n = gzread(f, buf.data(), unsigned(buf.size()))) > 0) total += n;
+        while (total < need && (n = gzread(f, buf.get(), kChunk)) > 0) total += n;
         int zerr = Z_OK;
         gzerror(f, &zerr);
         gzclose(f);
