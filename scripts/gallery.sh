@@ -98,11 +98,11 @@ render ch2bet estimator-bspline.png
 mosaic estimators.png 3 estimator-cd.png estimator-lr4d.png estimator-bspline.png
 figure estimators.png "Exaggerated shading with gradients from central differences, 4D linear regression and the cubic B-spline (the default)"
 
-# 5. a = 2 against a = 8
+# 5. a = 2 against a = 8 (the paper's pair; the default is a = 10)
 render ch2bet exaggeration-2.png --exaggeration 2
 render ch2bet exaggeration-8.png --exaggeration 8
 mosaic exaggeration.png 2 exaggeration-2.png exaggeration-8.png
-figure exaggeration.png "Exaggerated shading at a = 2 (left) and a = 8 (right, the default)"
+figure exaggeration.png "Exaggerated shading at a = 2 (left) and a = 8 (right; the default is a = 10)"
 
 # 6. lit against exaggerated on each real volume
 prep ch2-head $T/ch2.nii.gz
@@ -144,7 +144,7 @@ for v in inia19 ct-head; do
 done
 mosaic washout.png 6 washout-inia19-lit.png washout-inia19-earlier.png washout-inia19-default.png \
   washout-ct-head-lit.png washout-ct-head-earlier.png washout-ct-head-default.png
-figure washout.png "INIA19 and the head CT: lit, the earlier default (a = 4, a_b = 4, g = 2, unit light: the light-facing surfaces flat white, docs/LOOK.md's washout) and the default (a = 8, a_b = 1, g = 3, raw light)"
+figure washout.png "INIA19 and the head CT: lit, the earlier default (a = 4, a_b = 4, g = 2, unit light: the light-facing surfaces flat white, docs/LOOK.md's washout) and the default (a = 10, a_b = 1, g = 3, raw light)"
 # 8. the sphere's mottling: the cascade's sparse taps against its dense taps (the default), for
 # the bilateral and the Gaussian filter
 prep sphere-sparse out/look/sphere-src.vdb --sparse-taps

@@ -376,7 +376,7 @@ TEST(SameWorldImage, ReversedVoxelAxesRenderTheSameExaggeratedImage)
     // smoothing (the taps' summation order reverses with the axis) moves the levels' normals, and
     // the terms amplify that in proportion to the shade's slope, 1/2 (a_b + g a) in the clamp's
     // linear range. kRms and kMax were set when that slope was 6 (a = 4, a_b = 4, g = 2); they
-    // scale with it: 12.5 at the defaults a = 8, a_b = 1, g = 3, a factor 2.08 -- still over 100x
+    // scale with it: 15.5 at the defaults a = 10, a_b = 1, g = 3, a factor 2.58 -- still over 80x
     // below the defect's RMS.
     const auto vs = variants();
     const auto ref = renderVolume(volumeOf(vs[0]), shading::Model::Exaggerated);

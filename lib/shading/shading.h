@@ -3,11 +3,11 @@
 // (the renderer uses world space, the light rotated there from camera space once per frame).
 // Every result is finite and lies in [0, 1] for any input, degenerate ones included:
 //   - a zero normal ("no direction": a plateau, a cancelled level) contributes n.l = 0;
-//   - the projected light l_{i+1} = l - n_{i+1} (n_{i+1}.l) (eq. 4) is rescaled to unit length by
-//     default (the hat of Joshi & Rheingans' eq. 3: detail shows also where a surface faces the
-//     light), and below a length of 1e-3 it is taken as zero (no NaN); without `normalizeLight`
-//     it is used as it is (Rusinkiewicz et al. 2006) and the scale term fades out smoothly where
-//     n_{i+1} is parallel to l;
+//   - the projected light l_{i+1} = l - n_{i+1} (n_{i+1}.l) (eq. 4) is used as it is by default
+//     (Rusinkiewicz et al. 2006: the scale term fades out smoothly where n_{i+1} is parallel to
+//     l); with `normalizeLight` it is rescaled to unit length (the hat of Joshi & Rheingans'
+//     eq. 3: detail shows also where a surface faces the light), and below a length of 1e-3 it
+//     is taken as zero (no NaN);
 //   - on a plane (n_i = n_{i+1}) every scale term is exactly zero, and only the base coat shades.
 // The exaggerated shade is an affine function of its terms (c_i, c_b), clamped: the renderer can
 // write the composited terms as image layers, and a compositor that re-weights them reproduces
@@ -42,7 +42,7 @@ std::array<float, kMaxLevels> schemeWeights(WeightScheme s, const std::vector<do
 struct Params {
     // The defaults were chosen by measurement on nine views of seven real volumes and the sphere
     // (docs/LOOK.md): form, detail, grain and washout against lit shading.
-    float exaggeration = 8.0f;   ///< a: the soft-toon gain of the scale terms and toon shading
+    float exaggeration = 10.0f;  ///< a: the soft-toon gain of the scale terms and toon shading
     float baseExaggeration = 1.0f; ///< a_b: the gain of the base coat (1: a cosine, lit-like form)
     float ambient = 0.0f;        ///< the shade never falls below this
     float baseWeight = 1.0f;     ///< k_b, weight of the base coat (coarsest level, global light)

@@ -69,6 +69,11 @@ std::vector<Setting> settings(bool quick)
                 for (bool nl : {false, true}) out.push_back({a, ab, 1.0f, g, 0.0f, shading::WeightScheme::Sigma, nl, false});
     for (float ab : {1.0f, 1.25f})
         for (bool nl : {false, true}) out.push_back({6.0f, ab, 1.0f, 2.5f, 0.0f, shading::WeightScheme::Sigma, nl, false});
+    // stronger scale-term gains at the default's cosine base coat: a = 8 sits on the form
+    // target's edge (inia19), and form grows with a from 4 to 8
+    for (float a : {10.0f, 12.0f, 16.0f})
+        for (float g : {3.0f, 4.0f})
+            for (bool nl : {false, true}) out.push_back({a, 1.0f, 1.0f, g, 0.0f, shading::WeightScheme::Sigma, nl, false});
     // the ambient floor, around the default
     for (float amb : {0.1f, 0.2f}) {
         Setting s = out.front();
