@@ -328,3 +328,42 @@ TEST(RenderCli, ReadsTheFormatsPrepReads)
         EXPECT_TRUE(tst::exists(out)) << r.format;
     }
 }
+
+TEST(RenderCli, AFocusRendersWithTheDefaultRadiusOrAGivenOneAndAFarOneRemovesTheDetail)
+{
+    // --focus alone once failed ("--focus-radius must be > 0"): its default radius was set after
+    // the scene, which checks the options, had been built
+    const std::string base = dir() + "/focus";
+    std::string log;
+    auto render = [&](const std::string& name, const std::string& args) {
+        log.clear();
+        EXPECT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + base + name + ".exr --res 48,48 --float --quiet " +
+                               args, &log), 0) << args << ": " << log;
+        return image::readExr(base + name + ".exr");
+    };
+    const auto all = render("-none", "--layers");
+    const std::string centre = all.attributes.at("lookat");
+    const auto near = render("-default", "--layers --focus " + centre);
+    const auto given = render("-given", "--layers --focus " + centre + " --focus-radius 1e6");
+    const auto far = render("-far", "--layers --focus 1e6,0,0 --focus-radius 1");
+    ASSERT_EQ(all.pixels.size(), near.pixels.size());
+    ASSERT_EQ(all.pixels.size(), far.pixels.size());
+    const auto ch = [&](const image::ExrContents& e, const std::string& name) {
+        return size_t(std::find(e.channels.begin(), e.channels.end(), name) - e.channels.begin());
+    };
+    const size_t nc = all.channels.size(), scale0 = ch(all, "scale0.R");
+    ASSERT_LT(scale0, nc);
+    double dNear = 0, dGiven = 0, farScale = 0, allScale = 0;
+    for (size_t i = 0; i < all.pixels.size(); ++i) {
+        dNear = std::max(dNear, double(std::fabs(near.pixels[i] - all.pixels[i])));
+        dGiven = std::max(dGiven, double(std::fabs(given.pixels[i] - all.pixels[i])));
+    }
+    for (size_t p = 0; p < all.pixels.size() / nc; ++p) {
+        farScale += std::fabs(far.pixels[p * nc + ch(far, "scale0.R")]);
+        allScale += std::fabs(all.pixels[p * nc + scale0]);
+    }
+    EXPECT_GT(dNear, 1e-3) << "the default radius (a quarter of the scene) fades some detail";
+    EXPECT_LT(dGiven, 1e-4) << "a radius far beyond the scene keeps all of it";
+    EXPECT_GT(allScale, 1.0) << "the scene has detail";
+    EXPECT_EQ(farScale, 0.0) << "a focus a million radii away removes it";
+}

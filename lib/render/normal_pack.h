@@ -11,6 +11,7 @@
 #include <openvdb/openvdb.h>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <vector>
 
@@ -38,6 +39,8 @@ void attachBricks(NormalPack& pack, const DensityBricks& bricks);
 /// normalized); corners without a record contribute zero. `brick` (with its leaf's `origin`)
 /// names the DensityBricks brick whose leaf the sample's cell is likely in, or -1.
 class PackedTrilinear {
+    typedef float F4 __attribute__((vector_size(16))); // GCC's and clang's vector extension
+
 public:
     explicit PackedTrilinear(const NormalPack& pack) : mPack(pack), mAcc(pack.index->tree()) {}
 
@@ -60,15 +63,23 @@ public:
         const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         const float wx[2] = {1.0f - u, u}, wy[2] = {1.0f - v, v}, wz[2] = {1.0f - w, w};
         const size_t stride = size_t(mPack.levels);
-        float acc[L][3] = {};
+        // the record's 3L floats as whole 4-float vectors (the array is padded for the last one's
+        // tail); each lane takes the same multiplies and adds, in the same order, as a scalar loop
+        constexpr int NV = (3 * L + 3) / 4;
+        F4 acc[NV] = {};
         for (int k = 0; k < 8; ++k) {
             if (mIdx[k] < 0) continue;
             const float wt = wx[(k >> 2) & 1] * wy[(k >> 1) & 1] * wz[k & 1];
             const float* r = &mPack.records[size_t(mIdx[k]) * stride][0];
-            for (int l = 0; l < L; ++l)
-                for (int c = 0; c < 3; ++c) acc[l][c] += wt * r[3 * l + c];
+            for (int j = 0; j < NV; ++j) {
+                F4 x;
+                std::memcpy(&x, r + 4 * j, sizeof x);
+                acc[j] += wt * x;
+            }
         }
-        for (int l = 0; l < L; ++l) out[l] = openvdb::Vec3s(acc[l][0], acc[l][1], acc[l][2]);
+        float o[4 * NV];
+        std::memcpy(o, acc, sizeof o);
+        for (int l = 0; l < L; ++l) out[l] = openvdb::Vec3s(o[3 * l], o[3 * l + 1], o[3 * l + 2]);
     }
 
 private:

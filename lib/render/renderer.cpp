@@ -20,10 +20,15 @@ void RenderOptions::validate() const
     if (!(glm::length(light) > 0.0) || !std::isfinite(glm::length(light))) throw UsageError("--light must be a non-zero vector");
     shade.validate();
     if (level < 0 || level >= shading::kMaxLevels) throw UsageError("--level must be in [0, 7]");
-    if (focus && !(focusRadius > 0.0 && std::isfinite(focusRadius))) throw UsageError("--focus-radius must be > 0");
+    if (focus && !(focusRadius >= 0.0 && std::isfinite(focusRadius))) throw UsageError("--focus-radius must be > 0");
     if (focus && !(std::isfinite((*focus).x) && std::isfinite((*focus).y) && std::isfinite((*focus).z)))
         throw UsageError("--focus must be a finite point");
     if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("termination must be in (0.5, 1]");
+}
+
+double RenderOptions::focusRadiusFor(const Scene& scene) const
+{
+    return focusRadius > 0.0 ? focusRadius : 0.25 * glm::length(scene.worldMax() - scene.worldMin());
 }
 
 namespace {

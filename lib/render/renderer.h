@@ -29,6 +29,8 @@
 
 namespace exshade::render {
 
+class Scene;
+
 struct RenderOptions {
     shading::Model model = shading::Model::Exaggerated;
     shading::Params shade;
@@ -42,7 +44,9 @@ struct RenderOptions {
     /// exp(-d^2 / 2 r^2) with the world distance d of the sample from `focus`; the base coat keeps
     /// its weight. No focus: the weights hold everywhere.
     std::optional<glm::dvec3> focus;
-    double focusRadius = 0.0;                 ///< r, world units (> 0 with a focus)
+    double focusRadius = 0.0;                 ///< r, world units; 0: a quarter of the scene's world diagonal
+    /// r for a frame of `scene`: focusRadius, or its default when 0.
+    double focusRadiusFor(const Scene& scene) const;
     bool termLayers = false;                  ///< exaggerated: fill Image::albedo and Image::terms
     void validate() const;
 };

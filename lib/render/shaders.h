@@ -94,7 +94,8 @@ struct ShadeExaggerated {
         offset = shading::exaggeratedCoefficients(params, 1.0f, coef);
         if (focus) {
             focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
-            invTwoR2 = 1.0 / (2.0 * f.options.focusRadius * f.options.focusRadius);
+            const double r = f.options.focusRadiusFor(f.scene);
+            invTwoR2 = 1.0 / (2.0 * r * r);
         }
     }
     int termCount() const { return L; }

@@ -261,6 +261,7 @@ int main(int argc, char** argv)
             throw UsageError("--level " + std::to_string(cli.render.level) + ": the stack holds levels 0 to " +
                              std::to_string(st.levels.size() - 1));
         cli.render.progress = !cli.quiet;
+        cli.render.focusRadius = cli.focusRadius.value_or(0.0); // 0: the default, resolved per scene
         cli.render.validate();
 
         const auto tf = render::TransferFunction::fromArgument(
@@ -268,8 +269,6 @@ int main(int argc, char** argv)
         t.reset();
         const render::Scene scene(shared, tf, cli.render);
         const double buildSeconds = t.seconds();
-        if (cli.render.focus)
-            cli.render.focusRadius = cli.focusRadius.value_or(0.25 * glm::length(scene.worldMax() - scene.worldMin()));
 
         const int frames = std::max(1, cli.turntable);
         for (int f = 0; f < frames; ++f) {
