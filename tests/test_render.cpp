@@ -731,3 +731,32 @@ TEST(Scene, SharesOwnershipOfTheStackItReads)
     EXPECT_EQ(maxDiff(before, after), 0.0);
     EXPECT_THROW(render::Scene(nullptr, tf, ro), Error);
 }
+
+TEST(Sampler, LitFromTheNormalPackEqualsLitFromTheLevelsTree)
+{
+    // a scene built for lit or toon packs the level it shades with and reads it through the
+    // bricks; one built for another model reads the level's tree: the same image, any level
+    const auto s = std::make_shared<const stack::Stack>(prepStack(grids::sample(grids::marschnerLobb(), {40, 40, 40}), 3));
+    const auto tf = render::TransferFunction::preset("auto", frameOf(*s));
+    for (const auto model : {shading::Model::Lit, shading::Model::Toon})
+        for (int level = 0; level < 3; ++level)
+            for (const bool skip : {true, false}) {
+                render::RenderOptions packed, tree;
+                packed.model = model;
+                packed.level = level;
+                packed.skip = skip;
+                tree = packed;
+                render::RenderOptions none = packed;
+                none.model = shading::Model::None;
+                const render::Scene a(s, tf, packed), b(s, tf, none);
+                ASSERT_EQ(a.normals().levels, 1);
+                ASSERT_EQ(a.normals().firstLevel, level);
+                ASSERT_EQ(b.normals().levels, 0) << "a scene for unshaded rendering packs no normals";
+                const auto cam = render::cameraFor(a, smallCamera(64));
+                const auto ia = render::render(a, cam, packed), ib = render::render(b, cam, tree);
+                EXPECT_LT(maxDiff(ia, ib), 1e-6) << shading::modelName(model) << " level " << level << " skip " << skip;
+                double lit = 0;
+                for (size_t i = 3; i < ia.rgba.size(); i += 4) lit += ia.rgba[i];
+                EXPECT_GT(lit, 10.0) << "the scene is seen";
+            }
+}

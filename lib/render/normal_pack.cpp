@@ -9,12 +9,13 @@ namespace exshade::render {
 
 using namespace openvdb;
 
-NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count)
+NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count, int firstLevel)
 {
     if (count < 1 || count > 8 || size_t(count) > levels.size()) throw Error("internal: buildNormalPack: bad level count");
     const auto& l0 = *levels[0];
     NormalPack pack;
     pack.levels = count;
+    pack.firstLevel = firstLevel;
     pack.index = Int32Grid::create(-1);
     pack.index->setTransform(l0.transform().copy());
     pack.index->tree().topologyUnion(l0.tree());

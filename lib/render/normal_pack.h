@@ -22,14 +22,16 @@ struct NormalPack {
     std::unique_ptr<openvdb::Vec3s[]> records; ///< `levels` records per indexed voxel
     size_t voxels = 0;                         ///< indexed voxels
     int levels = 0;
+    int firstLevel = 0; ///< the stack level of each record's first entry (the rest follow in order)
     /// For brick i of the scene's DensityBricks, the 9^3 record indices its cells read (-1: no
     /// record), at i * DensityBricks::kSize: a sample in a brick's leaf needs no tree access.
     std::unique_ptr<int32_t[]> brickIndices;
     size_t bricks = 0;
 };
 
-/// Packs levels[0 .. count) (count <= levels.size(), >= 1).
-NormalPack buildNormalPack(const std::vector<openvdb::Vec3SGrid::Ptr>& levels, int count);
+/// Packs levels[0 .. count) (count <= levels.size(), >= 1); firstLevel is recorded as given
+/// (the stack level that levels[0] is).
+NormalPack buildNormalPack(const std::vector<openvdb::Vec3SGrid::Ptr>& levels, int count, int firstLevel = 0);
 
 /// Fills pack.brickIndices for every brick of `bricks` (built for the same density's occupancy).
 void attachBricks(NormalPack& pack, const DensityBricks& bricks);

@@ -93,10 +93,15 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
         mVisible = lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2];
         mMarchBox = BBoxd(lo, hi);
     }
-    // the normal pack, for exaggerated shading only: the levels in use, interleaved per voxel
+    // the normal pack: for exaggerated shading the levels in use, interleaved per voxel; for lit
+    // and toon the one level they shade with (its records found through the bricks, as the
+    // density is, instead of the level's tree)
     if (options.model == shading::Model::Exaggerated) {
         mPack = buildNormalPack(s.levels, levelsUsed(options, s));
         attachBricks(mPack, mBricks); // the record indices of each brick's cells, for the skipping marcher
+    } else if (options.model != shading::Model::None && size_t(options.level) < s.levels.size()) {
+        mPack = buildNormalPack({s.levels[size_t(options.level)]}, 1, options.level);
+        attachBricks(mPack, mBricks);
     }
 }
 

@@ -13,6 +13,7 @@
 #include <openvdb/openvdb.h>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 namespace exshade::render::detail {
@@ -58,19 +59,30 @@ struct ShadeNone {
     }
 };
 
+/// Lit or toon shading with one level: read from the scene's normal pack when its records begin
+/// with that level (a scene built for lit or toon packs it; one built for exaggerated shading
+/// holds level 0 first), else from the level's tree.
 template<bool Toon>
 struct ShadeOneLevel {
     static constexpr bool kNormals = true;
+    std::optional<PackedTrilinear> packed; ///< when the pack begins with the level
     Trilinear<Vec3SGrid> level;
     shading::Params params;
     glm::vec3 light;
     explicit ShadeOneLevel(const FrameContext& f)
-        : level(*f.scene.stack().levels[size_t(f.options.level)]), params(f.params), light(f.light) {}
+        : level(*f.scene.stack().levels[size_t(f.options.level)]), params(f.params), light(f.light)
+    {
+        const NormalPack& pack = f.scene.normals();
+        if (pack.index && pack.levels >= 1 && pack.firstLevel == f.options.level) packed.emplace(pack);
+    }
     int termCount() const { return 0; }
     void beginRay(const Vec3d&, const Vec3d&) {}
-    float operator()(float x, float y, float z, double, const SampleSite&, glm::vec3& n0, float*)
+    float operator()(float x, float y, float z, double, const SampleSite& site, glm::vec3& n0, float*)
     {
-        n0 = shadingNormal(level(x, y, z));
+        Vec3s g;
+        if (packed) packed->levels<1>(x, y, z, &g, site.brick, site.origin);
+        else g = level(x, y, z);
+        n0 = shadingNormal(g);
         return Toon ? shading::toon(n0, light, params) : shading::lit(n0, light, params);
     }
 };
