@@ -758,5 +758,20 @@ TEST(Sampler, LitFromTheNormalPackEqualsLitFromTheLevelsTree)
                 double lit = 0;
                 for (size_t i = 3; i < ia.rgba.size(); i += 4) lit += ia.rgba[i];
                 EXPECT_GT(lit, 10.0) << "the scene is seen";
+                if (level > 0) { // exaggerated shading cannot take level k for level 0
+                    render::RenderOptions ex = packed;
+                    ex.model = shading::Model::Exaggerated;
+                    ex.shade.levels = 1;
+                    EXPECT_THROW(render::render(a, cam, ex), Error);
+                }
             }
+    // a scene built for exaggerated shading holds level 0 first: lit at level 0 reads it there
+    render::RenderOptions ex, lit, none;
+    ex.model = shading::Model::Exaggerated;
+    lit.model = shading::Model::Lit;
+    none.model = shading::Model::None;
+    const render::Scene e(s, tf, ex), n(s, tf, none);
+    ASSERT_EQ(e.normals().levels, 3);
+    const auto cam = render::cameraFor(e, smallCamera(64));
+    EXPECT_LT(maxDiff(render::render(e, cam, lit), render::render(n, cam, lit)), 1e-6);
 }

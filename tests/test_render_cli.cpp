@@ -348,6 +348,8 @@ TEST(RenderCli, AFocusRendersWithTheDefaultRadiusOrAGivenOneAndAFarOneRemovesThe
     const auto far = render("-far", "--layers --focus 1e6,0,0 --focus-radius 1");
     ASSERT_EQ(all.pixels.size(), near.pixels.size());
     ASSERT_EQ(all.pixels.size(), far.pixels.size());
+    ASSERT_EQ(all.pixels.size(), given.pixels.size());
+    ASSERT_EQ(all.channels, far.channels);
     const auto ch = [&](const image::ExrContents& e, const std::string& name) {
         return size_t(std::find(e.channels.begin(), e.channels.end(), name) - e.channels.begin());
     };

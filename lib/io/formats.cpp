@@ -150,12 +150,12 @@ Volume readNifti(const std::string& path)
     } else {
         // niftiio does not notice a gzip stream that ends early: count the bytes it really holds
         // (up to what the header needs, so a gzip bomb costs no more than the volume itself).
-        gzFile f = gzopen(dataFile.c_str(), "rb");
-        if (!f) throw FileError(path, "cannot open " + which);
         // a 64 KiB scratch buffer, left uninitialized: gzread fills it (zeroing 1 MiB per file
-        // was a third of the fuzzer's time per input)
+        // was a third of the fuzzer's time per input); allocated before the file is opened
         constexpr unsigned kChunk = 1u << 16;
         const std::unique_ptr<char[]> buf(new char[kChunk]);
+        gzFile f = gzopen(dataFile.c_str(), "rb");
+        if (!f) throw FileError(path, "cannot open " + which);
         double total = 0;
         int n = 0;
         while (total < need && (n = gzread(f, buf.get(), kChunk)) > 0) total += n;

@@ -1,9 +1,12 @@
 // exshade/render/normal_pack.h — the normal levels of a stack interleaved per voxel.
 // Contract: for exaggerated shading, which reads every level at every shaded sample, the levels
-// in use are packed into one index tree (level 0's topology; -1 where there is no normal) and one
-// record of `levels` Vec3s per active voxel, numbered in leaf order, so a sample reads 8 indices
-// and 8 contiguous records instead of 8 voxels from each level's tree. A voxel that a level does
-// not hold reads that level's value there (its background outside its tree). Built once per
+// in use are packed into one index tree (the first packed level's topology; -1 where there is no
+// normal) and one record of `levels` Vec3s per active voxel, numbered in leaf order, so a sample
+// reads 8 indices and 8 contiguous records instead of 8 voxels from each level's tree; lit and
+// toon pack their one level the same way (firstLevel says which). A voxel that a later level does
+// not hold reads that level's value there (its background outside its tree); a voxel outside the
+// first level's active set has no record and reads as zero, as prep's stacks store it (a
+// hand-made stack whose level holds other inactive values reads those through the tree instead). Built once per
 // Scene, in parallel over leaves (the same records for any thread count); read-only afterwards.
 #pragma once
 #include "render/density_bricks.h"
@@ -51,6 +54,8 @@ public:
                                       const openvdb::Coord& origin = openvdb::Coord())
     {
         static_assert(L >= 1 && L <= 8, "1 to 8 levels");
+        // L <= mPack.levels (the callers check): a record's last vector then ends at most 3
+        // floats past it, inside the next record or the array's padding
         const openvdb::Coord ijk = cellOf(x, y, z);
         if (ijk != mCell) { // consecutive samples in one cell reuse its 8 indices
             const int off = brick >= 0 && size_t(brick) < mPack.bricks ? DensityBricks::offset(origin, ijk) : -1;
@@ -74,9 +79,9 @@ public:
             const float wt = wx[(k >> 2) & 1] * wy[(k >> 1) & 1] * wz[k & 1];
             const float* r = &mPack.records[size_t(mIdx[k]) * stride][0];
             for (int j = 0; j < NV; ++j) {
-                F4 x;
-                std::memcpy(&x, r + 4 * j, sizeof x);
-                acc[j] += wt * x;
+                F4 rv;
+                std::memcpy(&rv, r + 4 * j, sizeof rv);
+                acc[j] += wt * rv;
             }
         }
         float o[4 * NV];

@@ -20,7 +20,8 @@ void RenderOptions::validate() const
     if (!(glm::length(light) > 0.0) || !std::isfinite(glm::length(light))) throw UsageError("--light must be a non-zero vector");
     shade.validate();
     if (level < 0 || level >= shading::kMaxLevels) throw UsageError("--level must be in [0, 7]");
-    if (focus && !(focusRadius >= 0.0 && std::isfinite(focusRadius))) throw UsageError("--focus-radius must be > 0");
+    if (focus && !(focusRadius >= 0.0 && std::isfinite(focusRadius)))
+        throw UsageError("--focus-radius must be >= 0 (0: a quarter of the scene's diagonal)");
     if (focus && !(std::isfinite((*focus).x) && std::isfinite((*focus).y) && std::isfinite((*focus).z)))
         throw UsageError("--focus must be a finite point");
     if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("termination must be in (0.5, 1]");
@@ -28,7 +29,9 @@ void RenderOptions::validate() const
 
 double RenderOptions::focusRadiusFor(const Scene& scene) const
 {
-    return focusRadius > 0.0 ? focusRadius : 0.25 * glm::length(scene.worldMax() - scene.worldMin());
+    // at least a step: a scene of one voxel has no diagonal, and a zero radius no falloff
+    return focusRadius > 0.0 ? focusRadius
+                             : std::max(scene.stepWorld(), 0.25 * glm::length(scene.worldMax() - scene.worldMin()));
 }
 
 namespace {
@@ -161,7 +164,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     if (o.termLayers && o.model != shading::Model::Exaggerated)
         throw UsageError("term layers exist for exaggerated shading only");
     if (o.step != scene.step()) throw Error("render: the scene was built for step " + std::to_string(scene.step()));
-    if (o.model == shading::Model::Exaggerated && scene.normals().levels < nlev)
+    if (o.model == shading::Model::Exaggerated && (scene.normals().levels < nlev || scene.normals().firstLevel != 0))
         throw Error("render: the scene was not built for exaggerated shading with " + std::to_string(nlev) + " levels");
     FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(camera.toWorld(glm::normalize(o.light))))};
     f.params.levels = nlev;

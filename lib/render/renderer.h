@@ -61,8 +61,9 @@ struct RenderStats {
 };
 
 /// What the renderer reads: a stack, with what one set of options needs built once: the transfer
-/// table for the step, the skipping tree for the transfer function and, for exaggerated shading
-/// only, the levels in use interleaved per voxel. Shares ownership of the stack (a shared_ptr), so
+/// table for the step, the skipping tree for the transfer function and a normal pack: for
+/// exaggerated shading the levels in use interleaved per voxel, for lit and toon the one level
+/// they shade with, for none nothing. Shares ownership of the stack (a shared_ptr), so
 /// the stack lives as long as any Scene that reads it. Read-only after construction (render() may run on several threads or frames, with
 /// options that differ only in the camera-independent parts it checks).
 class Scene {

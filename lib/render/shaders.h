@@ -103,6 +103,8 @@ struct ShadeExaggerated {
         : packed(f.scene.normals()), params(f.params), light(f.light), focus(bool(f.options.focus))
     {
         if (params.levels != L) throw std::logic_error("ShadeExaggerated: level count mismatch");
+        if (f.scene.normals().levels < L || f.scene.normals().firstLevel != 0)
+            throw std::logic_error("ShadeExaggerated: the scene's pack does not hold levels 0 to L - 1");
         offset = shading::exaggeratedCoefficients(params, 1.0f, coef);
         if (focus) {
             focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
