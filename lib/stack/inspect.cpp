@@ -133,12 +133,14 @@ FileFacts describeFile(const std::string& path)
         const long li = std::strtol(f.name.c_str() + 13, &end, 10);
         if (*end != '\0' || li < 1 || li > 1000000) continue; // not a level name exshade writes
         const int i = int(li);
-        auto prev = levels.find("normal_level_" + std::to_string(i - 1));
-        if (i == 0 || prev == levels.end()) continue;
+        // both must be Vec3s grids: a grid of another type under a level's name is listed with its
+        // facts but has no angle (and levels[] would hold no grid for it)
+        const auto prev = levels.find("normal_level_" + std::to_string(i - 1)), self = levels.find(f.name);
+        if (prev == levels.end() || self == levels.end() || !prev->second || !self->second) continue;
         auto acc = prev->second->getConstAccessor();
         double sum = 0;
         uint64_t n = 0;
-        for (auto it = levels[f.name]->cbeginValueOn(); it; ++it) {
+        for (auto it = self->second->cbeginValueOn(); it; ++it) {
             const Vec3s a = *it, b = acc.getValue(it.getCoord());
             const double la = a.length(), lb = b.length();
             if (!(la > 0.5 && lb > 0.5)) continue;
