@@ -13,6 +13,7 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <utility>
 #include <vector>
 
 using namespace exshade;
@@ -219,6 +220,54 @@ TEST(NormalPack, EveryRecordHoldsEachLevelsValueAtItsVoxel)
         EXPECT_EQ(seen.size(), pack.voxels);
         EXPECT_EQ(pack.index->tree().getValue(Coord(500, 500, 500)), -1);
     }
+}
+
+namespace {
+template<int L>
+double worstPackedAgainstTrees(render::PackedTrilinear& packed, std::vector<render::Trilinear<Vec3SGrid>>& trees,
+                               const std::vector<Vec3s>& points)
+{
+    double worst = 0;
+    for (const Vec3s& p : points) {
+        Vec3s g[L];
+        packed.levels<L>(p[0], p[1], p[2], g);
+        for (int l = 0; l < L; ++l) worst = std::max(worst, double((g[l] - trees[size_t(l)](p[0], p[1], p[2])).length()));
+    }
+    return worst;
+}
+template<int... Ls>
+void expectEveryLevelCount(render::PackedTrilinear& packed, std::vector<render::Trilinear<Vec3SGrid>>& trees,
+                           const std::vector<Vec3s>& points, std::integer_sequence<int, Ls...>)
+{
+    ([&] { EXPECT_LT(worstPackedAgainstTrees<Ls + 1>(packed, trees, points), 1e-5) << (Ls + 1) << " levels"; }(), ...);
+}
+} // namespace
+
+TEST(NormalPack, ItsTrilinearSampleOfAnyLevelCountIsEachLevelsOwn)
+{
+    // 8 levels on one set of voxels (so the pack holds every value the trees do), sampled at
+    // random points, the voxels of the pack's last records included (its 4-float loads run up
+    // to 3 floats past a record: ASan holds them inside the array)
+    std::vector<Vec3SGrid::Ptr> levels;
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<float> v(-1.0f, 1.0f), pos(-21.0f, 21.0f);
+    for (int l = 0; l < 8; ++l) {
+        auto g = Vec3SGrid::create(Vec3s(0.0f));
+        auto acc = g->getAccessor();
+        for (int k = -20; k <= 20; ++k)
+            for (int j = -20; j <= 20; ++j)
+                for (int i = -20; i <= 20; ++i)
+                    if ((i * 5 + j * 3 + k) % 7 != 0) acc.setValue(Coord(i, j, k), Vec3s(v(rng), v(rng), v(rng)));
+        levels.push_back(g);
+    }
+    const auto pack = render::buildNormalPack(levels, 8);
+    std::vector<render::Trilinear<Vec3SGrid>> trees;
+    for (const auto& g : levels) trees.emplace_back(*g);
+    std::vector<Vec3s> points;
+    for (int n = 0; n < 4000; ++n) points.emplace_back(pos(rng), pos(rng), pos(rng));
+    for (float d : {0.0f, 0.3f, 0.7f}) points.emplace_back(19.0f + d, 19.0f + d, 19.0f + d); // the far corner
+    render::PackedTrilinear packed(pack);
+    expectEveryLevelCount(packed, trees, points, std::make_integer_sequence<int, 8>());
 }
 
 TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)

@@ -732,46 +732,41 @@ TEST(Scene, SharesOwnershipOfTheStackItReads)
     EXPECT_THROW(render::Scene(nullptr, tf, ro), Error);
 }
 
-TEST(Sampler, LitFromTheNormalPackEqualsLitFromTheLevelsTree)
+TEST(Scene, LitAndToonReadTheLevelTheSceneWasBuiltForAndNoOther)
 {
-    // a scene built for lit or toon packs the level it shades with and reads it through the
-    // bricks; one built for another model reads the level's tree: the same image, any level
+    // a scene built for lit or toon packs the level it shades with (the sampler itself is held
+    // to the level's tree in test_marcher); one built for exaggerated shading holds level 0
+    // first, so lit at level 0 reads it there too; any other pairing is refused, never misread
     const auto s = std::make_shared<const stack::Stack>(prepStack(grids::sample(grids::marschnerLobb(), {40, 40, 40}), 3));
     const auto tf = render::TransferFunction::preset("auto", frameOf(*s));
-    for (const auto model : {shading::Model::Lit, shading::Model::Toon})
-        for (int level = 0; level < 3; ++level)
-            for (const bool skip : {true, false}) {
-                render::RenderOptions packed, tree;
-                packed.model = model;
-                packed.level = level;
-                packed.skip = skip;
-                tree = packed;
-                render::RenderOptions none = packed;
-                none.model = shading::Model::None;
-                const render::Scene a(s, tf, packed), b(s, tf, none);
-                ASSERT_EQ(a.normals().levels, 1);
-                ASSERT_EQ(a.normals().firstLevel, level);
-                ASSERT_EQ(b.normals().levels, 0) << "a scene for unshaded rendering packs no normals";
-                const auto cam = render::cameraFor(a, smallCamera(64));
-                const auto ia = render::render(a, cam, packed), ib = render::render(b, cam, tree);
-                EXPECT_LT(maxDiff(ia, ib), 1e-6) << shading::modelName(model) << " level " << level << " skip " << skip;
-                double lit = 0;
-                for (size_t i = 3; i < ia.rgba.size(); i += 4) lit += ia.rgba[i];
-                EXPECT_GT(lit, 10.0) << "the scene is seen";
-                if (level > 0) { // exaggerated shading cannot take level k for level 0
-                    render::RenderOptions ex = packed;
-                    ex.model = shading::Model::Exaggerated;
-                    ex.shade.levels = 1;
-                    EXPECT_THROW(render::render(a, cam, ex), Error);
-                }
-            }
-    // a scene built for exaggerated shading holds level 0 first: lit at level 0 reads it there
-    render::RenderOptions ex, lit, none;
+    render::RenderOptions ex, none, lit0;
     ex.model = shading::Model::Exaggerated;
-    lit.model = shading::Model::Lit;
     none.model = shading::Model::None;
-    const render::Scene e(s, tf, ex), n(s, tf, none);
+    lit0.model = shading::Model::Lit;
+    const render::Scene e(s, tf, ex), n(s, tf, none), l0(s, tf, lit0);
     ASSERT_EQ(e.normals().levels, 3);
+    ASSERT_EQ(l0.normals().levels, 1);
+    EXPECT_EQ(n.normals().levels, 0) << "a scene for unshaded rendering packs no normals";
     const auto cam = render::cameraFor(e, smallCamera(64));
-    EXPECT_LT(maxDiff(render::render(e, cam, lit), render::render(n, cam, lit)), 1e-6);
+    const auto fromLit = render::render(l0, cam, lit0);
+    EXPECT_LT(maxDiff(render::render(e, cam, lit0), fromLit), 1e-6) << "the exaggerated scene's level 0";
+    double alpha = 0;
+    for (size_t i = 3; i < fromLit.rgba.size(); i += 4) alpha += fromLit.rgba[i];
+    EXPECT_GT(alpha, 10.0) << "the scene is seen";
+    EXPECT_THROW(render::render(n, cam, lit0), Error) << "no pack";
+    for (const auto model : {shading::Model::Lit, shading::Model::Toon})
+        for (int level = 1; level < 3; ++level) {
+            render::RenderOptions o;
+            o.model = model;
+            o.level = level;
+            const render::Scene a(s, tf, o);
+            ASSERT_EQ(a.normals().firstLevel, level);
+            const auto img = render::render(a, cam, o);
+            EXPECT_GT(maxDiff(img, fromLit), 1e-3) << "level " << level << " is not level 0";
+            EXPECT_THROW(render::render(e, cam, o), Error) << "the exaggerated scene does not begin with level " << level;
+            render::RenderOptions one = o;
+            one.model = shading::Model::Exaggerated;
+            one.shade.levels = 1;
+            EXPECT_THROW(render::render(a, cam, one), Error) << "level " << level << " taken for level 0";
+        }
 }

@@ -5,8 +5,9 @@
 // reads 8 indices and 8 contiguous records instead of 8 voxels from each level's tree; lit and
 // toon pack their one level the same way (firstLevel says which). A voxel that a later level does
 // not hold reads that level's value there (its background outside its tree); a voxel outside the
-// first level's active set has no record and reads as zero, as prep's stacks store it (a
-// hand-made stack whose level holds other inactive values reads those through the tree instead). Built once per
+// first level's active set has no record and reads as zero, which is what prep's stacks store
+// there (a hand-made stack whose first level holds other inactive values is shaded as if they
+// were zero). Built once per
 // Scene, in parallel over leaves (the same records for any thread count); read-only afterwards.
 #pragma once
 #include "render/density_bricks.h"

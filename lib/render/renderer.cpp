@@ -164,6 +164,10 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     if (o.termLayers && o.model != shading::Model::Exaggerated)
         throw UsageError("term layers exist for exaggerated shading only");
     if (o.step != scene.step()) throw Error("render: the scene was built for step " + std::to_string(scene.step()));
+    if ((o.model == shading::Model::Lit || o.model == shading::Model::Toon) &&
+        (scene.normals().levels < 1 || scene.normals().firstLevel != o.level))
+        throw Error("render: the scene was not built for " + shading::modelName(o.model) + " shading with level " +
+                    std::to_string(o.level));
     if (o.model == shading::Model::Exaggerated && (scene.normals().levels < nlev || scene.normals().firstLevel != 0))
         throw Error("render: the scene was not built for exaggerated shading with " + std::to_string(nlev) + " levels");
     FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(camera.toWorld(glm::normalize(o.light))))};

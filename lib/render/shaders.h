@@ -13,7 +13,6 @@
 #include <openvdb/openvdb.h>
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <stdexcept>
 
 namespace exshade::render::detail {
@@ -59,29 +58,34 @@ struct ShadeNone {
     }
 };
 
-/// Lit or toon shading with one level: read from the scene's normal pack when its records begin
-/// with that level (a scene built for lit or toon packs it; one built for exaggerated shading
-/// holds level 0 first), else from the level's tree.
+/// The scene's normal pack, checked to hold `count` levels beginning with stack level `first`
+/// (render() checks the same before it builds a shader; this keeps a shader from ever reading a
+/// pack that is not there).
+inline const NormalPack& packHolding(const FrameContext& f, int first, int count)
+{
+    const NormalPack& pack = f.scene.normals();
+    if (!pack.index || pack.levels < count || pack.firstLevel != first)
+        throw std::logic_error("shader: the scene's normal pack does not hold the levels it shades with");
+    return pack;
+}
+
+/// Lit or toon shading with one level, read from the scene's normal pack, whose records must
+/// begin with that level (render() checks: a scene built for lit or toon packs it; one built for
+/// exaggerated shading holds level 0 first).
 template<bool Toon>
 struct ShadeOneLevel {
     static constexpr bool kNormals = true;
-    std::optional<PackedTrilinear> packed; ///< when the pack begins with the level
-    Trilinear<Vec3SGrid> level;
+    PackedTrilinear packed;
     shading::Params params;
     glm::vec3 light;
     explicit ShadeOneLevel(const FrameContext& f)
-        : level(*f.scene.stack().levels[size_t(f.options.level)]), params(f.params), light(f.light)
-    {
-        const NormalPack& pack = f.scene.normals();
-        if (pack.index && pack.levels >= 1 && pack.firstLevel == f.options.level) packed.emplace(pack);
-    }
+        : packed(packHolding(f, f.options.level, 1)), params(f.params), light(f.light) {}
     int termCount() const { return 0; }
     void beginRay(const Vec3d&, const Vec3d&) {}
     float operator()(float x, float y, float z, double, const SampleSite& site, glm::vec3& n0, float*)
     {
         Vec3s g;
-        if (packed) packed->levels<1>(x, y, z, &g, site.brick, site.origin);
-        else g = level(x, y, z);
+        packed.levels<1>(x, y, z, &g, site.brick, site.origin);
         n0 = shadingNormal(g);
         return Toon ? shading::toon(n0, light, params) : shading::lit(n0, light, params);
     }
@@ -100,11 +104,9 @@ struct ShadeExaggerated {
     Vec3d focusPoint, origin, dir;
     double invTwoR2 = 0.0;
     explicit ShadeExaggerated(const FrameContext& f)
-        : packed(f.scene.normals()), params(f.params), light(f.light), focus(bool(f.options.focus))
+        : packed(packHolding(f, 0, L)), params(f.params), light(f.light), focus(bool(f.options.focus))
     {
         if (params.levels != L) throw std::logic_error("ShadeExaggerated: level count mismatch");
-        if (f.scene.normals().levels < L || f.scene.normals().firstLevel != 0)
-            throw std::logic_error("ShadeExaggerated: the scene's pack does not hold levels 0 to L - 1");
         offset = shading::exaggeratedCoefficients(params, 1.0f, coef);
         if (focus) {
             focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
