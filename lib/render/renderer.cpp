@@ -25,6 +25,10 @@ void RenderOptions::validate() const
     if (focus && !(std::isfinite((*focus).x) && std::isfinite((*focus).y) && std::isfinite((*focus).z)))
         throw UsageError("--focus must be a finite point");
     if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("termination must be in (0.5, 1]");
+    if (preshade && model != shading::Model::Lit && model != shading::Model::Exaggerated)
+        throw UsageError("--preshade applies to lit and exaggerated shading, not " + shading::modelName(model));
+    if (preshade && termLayers)
+        throw UsageError("--preshade blends whole shades, so it has no term layers: drop --layers or --preshade");
 }
 
 double RenderOptions::focusRadiusFor(const Scene& scene) const
@@ -136,15 +140,20 @@ void marchSkip(const FrameContext& f, const Camera& camera, Image& img, tbb::enu
     else marchAll<S, false, Layers>(f, camera, img, stats, bar, tilesX, tilesY, tile);
 }
 
-/// Exaggerated shading with the frame's level count as a template argument (1 to kMaxLevels).
-template<int... I>
+/// Exaggerated shading with the frame's level count as a template argument (1 to kMaxLevels),
+/// exact (Sh = ShadeExaggerated, with or without term layers) or pre-shaded (no layers).
+template<template<int> class Sh, bool WithLayers, int... I>
 void marchLevels(const FrameContext& f, const Camera& camera, Image& img, tbb::enumerable_thread_specific<TileStats>& stats,
                  Progress& bar, int tilesX, int tilesY, int tile, std::integer_sequence<int, I...>)
 {
-    const bool done = ((f.params.levels == I + 1 &&
-                        (f.options.termLayers ? marchSkip<ShadeExaggerated<I + 1>, true>(f, camera, img, stats, bar, tilesX, tilesY, tile)
-                                              : marchSkip<ShadeExaggerated<I + 1>, false>(f, camera, img, stats, bar, tilesX, tilesY, tile),
-                         true)) || ...);
+    const auto one = [&](auto levels) {
+        constexpr int L = decltype(levels)::value;
+        if constexpr (WithLayers) {
+            if (f.options.termLayers) return marchSkip<Sh<L>, true>(f, camera, img, stats, bar, tilesX, tilesY, tile);
+        }
+        marchSkip<Sh<L>, false>(f, camera, img, stats, bar, tilesX, tilesY, tile);
+    };
+    const bool done = ((f.params.levels == I + 1 && (one(std::integral_constant<int, I + 1>()), true)) || ...);
     if (!done) throw Error("internal: exaggerated shading with " + std::to_string(f.params.levels) + " levels");
 }
 
@@ -170,7 +179,9 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                     std::to_string(o.level));
     if (o.model == shading::Model::Exaggerated && (scene.normals().levels < nlev || scene.normals().firstLevel != 0))
         throw Error("render: the scene was not built for exaggerated shading with " + std::to_string(nlev) + " levels");
-    FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(camera.toWorld(glm::normalize(o.light))))};
+    // pre-shading's stamp: the voxel shades the threads' tables keep are this frame's only
+    FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(camera.toWorld(glm::normalize(o.light)))),
+                   o.preshade ? ShadeCache::newFrame() : 0u};
     f.params.levels = nlev;
     const int W = camera.width(), H = camera.height();
 
@@ -192,10 +203,18 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     Progress bar("render", uint64_t(tx) * ty, o.progress);
     switch (o.model) {
     case shading::Model::None: marchSkip<ShadeNone, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
-    case shading::Model::Lit: marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
+    case shading::Model::Lit:
+        if (o.preshade) marchSkip<ShadePreshaded<VoxelLit>, false>(f, camera, img, tstats, bar, tx, ty, kTile);
+        else marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile);
+        break;
     case shading::Model::Toon: marchSkip<ShadeOneLevel<true>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Exaggerated:
-        marchLevels(f, camera, img, tstats, bar, tx, ty, kTile, std::make_integer_sequence<int, shading::kMaxLevels>());
+        if (o.preshade)
+            marchLevels<PreshadedExaggerated, false>(f, camera, img, tstats, bar, tx, ty, kTile,
+                                                      std::make_integer_sequence<int, shading::kMaxLevels>());
+        else
+            marchLevels<ShadeExaggerated, true>(f, camera, img, tstats, bar, tx, ty, kTile,
+                                                std::make_integer_sequence<int, shading::kMaxLevels>());
         break;
     }
     bar.finish();

@@ -9,6 +9,7 @@
 #include "render/normal_pack.h"
 #include "render/renderer.h"
 #include "render/sampler.h"
+#include "render/shade_cache.h"
 #include "shading/shading.h"
 #include <openvdb/openvdb.h>
 #include <algorithm>
@@ -40,6 +41,7 @@ struct FrameContext {
     const RenderOptions& options;
     shading::Params params; ///< with the level count resolved
     glm::vec3 light;        ///< world space, unit
+    uint32_t stamp = 0;     ///< pre-shading: this frame's ShadeCache stamp
 };
 
 /// The shaders, one type per model, so the marcher's inner loop has no branch on the model.
@@ -133,5 +135,142 @@ struct ShadeExaggerated {
         return std::clamp(offset + detail + coef[L - 1] * terms[L - 1], params.ambient, 1.0f);
     }
 };
+
+/// One voxel's pre-shading pair {S, D} (render/shade_cache.h) for exaggerated shading of L
+/// levels: S = offset + sum_j coef_j c_j (before the clamp), D = the scale terms' part of it.
+/// A voxel without a record (null) has zero normals, as the exact path's corners do.
+template<int L>
+struct VoxelExaggerated {
+    static constexpr int kLevels = L;
+    static constexpr bool kScaleTerms = L > 1;
+    static constexpr bool kLevelZeroFirst = true; ///< the pack begins with level 0
+    shading::Params params;
+    glm::vec3 light;
+    float offset, coef[shading::kMaxLevels];
+    explicit VoxelExaggerated(const FrameContext& f) : params(f.params), light(f.light)
+    {
+        if (params.levels != L) throw std::logic_error("VoxelExaggerated: level count mismatch");
+        offset = shading::exaggeratedCoefficients(params, 1.0f, coef);
+    }
+    void operator()(const Vec3s* rec, float& S, float& D) const
+    {
+        glm::vec3 n[L];
+        float terms[L];
+        for (int i = 0; i < L; ++i) n[i] = rec ? shadingNormal(rec[i]) : glm::vec3(0.0f);
+        shading::exaggeratedTerms(n, light, params, terms, L);
+        float detail = 0.0f;
+        for (int i = 0; i + 1 < L; ++i) detail += coef[i] * terms[i];
+        D = detail;
+        S = offset + detail + coef[L - 1] * terms[L - 1];
+    }
+};
+
+/// One voxel's pre-shading pair for lit shading: S the lit shade of its normal, D = 0.
+struct VoxelLit {
+    static constexpr int kLevels = 1;
+    static constexpr bool kScaleTerms = false;
+    static constexpr bool kLevelZeroFirst = false; ///< the pack holds the options' level
+    shading::Params params;
+    glm::vec3 light;
+    explicit VoxelLit(const FrameContext& f) : params(f.params), light(f.light) {}
+    void operator()(const Vec3s* rec, float& S, float& D) const
+    {
+        S = shading::lit(rec ? shadingNormal(rec[0]) : glm::vec3(0.0f), light, params);
+        D = 0.0f;
+    }
+};
+
+/// Pre-shaded lit or exaggerated shading (RenderOptions::preshade): the trilinear blend of the
+/// sample's cell's 8 voxel shades (V: VoxelLit, VoxelExaggerated), each computed once and kept in
+/// the thread's ShadeCache table. The normal for the N layer is the exact path's (the level's
+/// blended gradient), computed only when the layer is asked for (RenderOptions::normalLayer).
+template<class V>
+struct ShadePreshaded {
+    static constexpr bool kNormals = true;
+    const NormalPack& pack;
+    V voxel;
+    PackedTrilinear packed; ///< the N layer's normal
+    tree::ValueAccessor<const Int32Tree> acc;
+    ShadeCache::Entry* table;
+    uint32_t stamp;
+    float ambient, emptyS, emptyD; ///< the pair of a voxel without a record
+    bool normalLayer, focus;
+    Vec3d focusPoint, origin, dir;
+    double invTwoR2 = 0.0;
+    Coord cell{INT32_MIN, INT32_MIN, INT32_MIN};
+    float S[8], D[8];
+
+    explicit ShadePreshaded(const FrameContext& f)
+        : pack(packHolding(f, V::kLevelZeroFirst ? 0 : f.options.level, V::kLevels)), voxel(f), packed(pack),
+          acc(pack.index->tree()), table(ShadeCache::table()), stamp(f.stamp), ambient(f.params.ambient),
+          normalLayer(f.options.normalLayer), focus(V::kScaleTerms && bool(f.options.focus))
+    {
+        if (stamp == 0) throw std::logic_error("ShadePreshaded: the frame has no ShadeCache stamp");
+        voxel(nullptr, emptyS, emptyD);
+        if (focus) {
+            focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
+            const double r = f.options.focusRadiusFor(f.scene);
+            invTwoR2 = 1.0 / (2.0 * r * r);
+        }
+    }
+    int termCount() const { return 0; }
+    void beginRay(const Vec3d& o, const Vec3d& d) { origin = o; dir = d; }
+
+    /// The 8 voxel shades of cell ijk: the record numbers from the walk's brick when the cell lies
+    /// in it (else from the pack's tree), each pair from the thread's table or computed into it.
+    EXSHADE_NOINLINE void corners(const Coord& ijk, const SampleSite& site)
+    {
+        int32_t idx[8];
+        const int off = site.brick >= 0 && size_t(site.brick) < pack.bricks ? DensityBricks::offset(site.origin, ijk) : -1;
+        if (off >= 0) {
+            const int32_t* b = pack.brickIndices.get() + size_t(site.brick) * DensityBricks::kSize + off;
+            for (int k = 0; k < 8; ++k) idx[k] = b[DensityBricks::kCorner[k]];
+        } else {
+            fetchCell(acc, ijk, idx);
+        }
+        for (int k = 0; k < 8; ++k) {
+            const int32_t r = idx[k];
+            if (r < 0) {
+                S[k] = emptyS;
+                D[k] = emptyD;
+                continue;
+            }
+            ShadeCache::Entry& e = table[uint32_t(r) & ShadeCache::kMask];
+            if (e.record != r || e.stamp != stamp) {
+                voxel(&pack.records[size_t(r) * size_t(pack.levels)], e.s, e.d);
+                e.record = r;
+                e.stamp = stamp;
+            }
+            S[k] = e.s;
+            D[k] = e.d;
+        }
+    }
+
+    float operator()(float x, float y, float z, double t, const SampleSite& site, glm::vec3& n0, float*)
+    {
+        const Coord ijk = cellOf(x, y, z);
+        if (ijk != cell) {
+            corners(ijk, site);
+            cell = ijk;
+        }
+        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
+        float s = blendCell(S, u, v, w);
+        if (V::kScaleTerms && focus) {
+            const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
+            s -= (1.0f - f) * blendCell(D, u, v, w);
+        }
+        if (normalLayer) {
+            Vec3s g;
+            packed.levels<1>(x, y, z, &g, site.brick, site.origin);
+            n0 = shadingNormal(g);
+        } else {
+            n0 = glm::vec3(0.0f);
+        }
+        return std::clamp(s, ambient, 1.0f);
+    }
+};
+
+template<int L>
+using PreshadedExaggerated = ShadePreshaded<VoxelExaggerated<L>>;
 
 } // namespace exshade::render::detail

@@ -63,6 +63,8 @@ cli::CommandLine commandLine(Cli& c)
               shading::modelName(r.model));
     cl.number("--exaggeration", "A", "soft-toon gain a of the scale terms and of toon shading", sp.exaggeration, 1e-3, 1000);
     cl.number("--level", "I", "lit and toon: shade with normal level I; level 0 is the gradient", r.level, 0, shading::kMaxLevels - 1);
+    cl.flag("--preshade", "lit and exaggerated: shade each voxel once per frame and blend the shades (faster, "
+                          "approximate: docs/BENCHMARKS.md charts its error and time); no --layers", r.preshade);
     cl.option("--levels", "N", "normal levels used by exaggerated shading",
               [&c](const std::string& v) { c.levels = int(parseInt("--levels", v, 1, shading::kMaxLevels)); },
               "all in the stack");
@@ -191,6 +193,8 @@ Cli parse(int argc, char** argv)
             throw UsageError("-o " + o + ": the output is an OpenEXR file (linear, premultiplied) and must end in .exr; "
                              "for an sRGB picture add --preview FILE.png");
     }
+    c.render.normalLayer = c.exr.normal; // the N layer is computed only when written
+    c.render.validate();                  // the model's options together (--preshade's), before any file is read
     if (c.camera.view && !c.elevationGiven) c.camera.elevation = 0.0; // a named view is canonical
     c.camera.validate();
     return c;
