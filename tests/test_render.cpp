@@ -562,11 +562,10 @@ TEST(Preshade, TheSameImageWithSkippingOrWithoutAndOnAnyThreadCount)
     // a voxel's shade depends on its record alone: which thread computes it, and whether the walk's
     // brick or the tree gave its record number, cannot change a bit
     const auto s = prepStack(grids::sample(grids::torus(), {64, 64, 64}), 4);
-    for (auto model : {shading::Model::Lit, shading::Model::Exaggerated})
+    for (int levels : {1, 4})
         for (bool focus : {false, true}) {
-            if (focus && model != shading::Model::Exaggerated) continue;
             render::RenderOptions on, off;
-            on.model = off.model = model;
+            on.shade.levels = off.shade.levels = levels;
             on.preshade = off.preshade = true;
             off.skip = false;
             if (focus) on.focus = off.focus = glm::dvec3(0.3, 0.2, 0.0);
@@ -575,7 +574,7 @@ TEST(Preshade, TheSameImageWithSkippingOrWithoutAndOnAnyThreadCount)
             single.execute([&] { one = renderStack(s, on, smallCamera(160)); });
             all = renderStack(s, on, smallCamera(160));
             noSkip = renderStack(s, off, smallCamera(160));
-            const std::string what = shading::modelName(model) + (focus ? " with focus" : "");
+            const std::string what = std::to_string(levels) + " level(s)" + (focus ? ", with focus" : "");
             EXPECT_EQ(one.rgba, all.rgba) << what;
             EXPECT_EQ(all.rgba, noSkip.rgba) << what;
             EXPECT_GT(coverage(all), 0.05) << what;
@@ -588,12 +587,12 @@ TEST(Preshade, OnlyTheColourDiffersFromTheExactPathAndItConvergesToItAsTheVoxels
     // errs by the shade's curvature across a cell: on a smooth sphere the difference must fall
     // as the voxels shrink (second order: about 4x a halving). Opacity, depth and the N layer
     // come from the same samples and the exact normals: they are the exact path's, bit for bit.
-    for (auto model : {shading::Model::Lit, shading::Model::Exaggerated}) {
+    for (int levels : {2, 4}) {
         std::vector<double> err;
         for (int n : {24, 48, 96}) {
             const auto s = prepStack(grids::sample(grids::sphere(), {n, n, n}), 4);
             render::RenderOptions exact, pre;
-            exact.model = pre.model = model;
+            exact.shade.levels = pre.shade.levels = levels;
             pre.preshade = true;
             const auto a = renderStack(s, exact, smallCamera(192)), b = renderStack(s, pre, smallCamera(192));
             for (size_t i = 3; i < a.rgba.size(); i += 4) ASSERT_EQ(a.rgba[i], b.rgba[i]) << "alpha at " << i / 4;
@@ -601,22 +600,21 @@ TEST(Preshade, OnlyTheColourDiffersFromTheExactPathAndItConvergesToItAsTheVoxels
             EXPECT_EQ(a.normal, b.normal);
             EXPECT_GT(coverage(a), 0.2);
             err.push_back(rmsDiff(a, b));
-            std::printf("preshade %s at %d^3: rms difference from the exact path %.3g\n",
-                        shading::modelName(model).c_str(), n, err.back());
+            std::printf("preshade, %d levels, at %d^3: rms difference from the exact path %.3g\n", levels, n, err.back());
         }
         EXPECT_GT(err[0], 1e-4) << "the two paths differ: the test measures something";
         for (size_t i = 0; i + 1 < err.size(); ++i) EXPECT_GT(err[i] / err[i + 1], 3.0) << "halving " << i << ": second order";
     }
 }
 
-TEST(Preshade, ToonAndTermLayersAreRefused)
+TEST(Preshade, OtherModelsAndTermLayersAreRefused)
 {
     render::RenderOptions o;
     o.preshade = true;
-    o.model = shading::Model::Toon;
-    EXPECT_THROW(o.validate(), UsageError) << "interpolated toon shades would blur its bands";
-    o.model = shading::Model::None;
-    EXPECT_THROW(o.validate(), UsageError);
+    for (auto model : {shading::Model::None, shading::Model::Lit, shading::Model::Toon}) {
+        o.model = model;
+        EXPECT_THROW(o.validate(), UsageError) << shading::modelName(model);
+    }
     o.model = shading::Model::Exaggerated;
     o.termLayers = true;
     EXPECT_THROW(o.validate(), UsageError) << "a blended shade has no terms";

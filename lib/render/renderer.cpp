@@ -25,8 +25,9 @@ void RenderOptions::validate() const
     if (focus && !(std::isfinite((*focus).x) && std::isfinite((*focus).y) && std::isfinite((*focus).z)))
         throw UsageError("--focus must be a finite point");
     if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("termination must be in (0.5, 1]");
-    if (preshade && model != shading::Model::Lit && model != shading::Model::Exaggerated)
-        throw UsageError("--preshade applies to lit and exaggerated shading, not " + shading::modelName(model));
+    // (lit reads one level: blending its voxels' shades measured no faster than shading the blend)
+    if (preshade && model != shading::Model::Exaggerated)
+        throw UsageError("--preshade applies to exaggerated shading, not " + shading::modelName(model));
     if (preshade && termLayers)
         throw UsageError("--preshade blends whole shades, so it has no term layers: drop --layers or --preshade");
 }
@@ -204,8 +205,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     switch (o.model) {
     case shading::Model::None: marchSkip<ShadeNone, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Lit:
-        if (o.preshade) marchSkip<ShadePreshaded<VoxelLit>, false>(f, camera, img, tstats, bar, tx, ty, kTile);
-        else marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile);
+        marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile);
         break;
     case shading::Model::Toon: marchSkip<ShadeOneLevel<true>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Exaggerated:

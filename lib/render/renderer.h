@@ -48,7 +48,7 @@ struct RenderOptions {
     /// r for a frame of `scene`: focusRadius, or its default when 0.
     double focusRadiusFor(const Scene& scene) const;
     bool termLayers = false;                  ///< exaggerated: fill Image::albedo and Image::terms
-    /// Lit and exaggerated: shade each voxel once per frame and blend the shades of a sample's
+    /// Exaggerated: shade each voxel once per frame and blend the shades of a sample's
     /// cell (render/shade_cache.h), instead of shading the blended normals: faster, approximate
     /// (docs/BENCHMARKS.md charts its error against its time). No term layers.
     bool preshade = false;

@@ -3,7 +3,7 @@
 // the shades of its cell's 8 voxels, each a function of the voxel's own normal record and the
 // frame's light and parameters, instead of the shade of the blended normals (the exact path). A
 // voxel's shade is a pair {S, D}: S the shade before the final clamp, D the part the point of
-// interest's falloff scales (the scale terms; 0 for lit), so shade = clamp(S - (1 - f) D) with
+// interest's falloff scales (the scale terms), so shade = clamp(S - (1 - f) D) with
 // the falloff f at the sample. Neighbouring samples share voxels, so each thread keeps the pairs
 // it computed in a direct-mapped table keyed by the record's number and the frame's stamp (a
 // number no other render() call uses): a hit returns the pair computed before, a miss computes

@@ -143,7 +143,6 @@ template<int L>
 struct VoxelExaggerated {
     static constexpr int kLevels = L;
     static constexpr bool kScaleTerms = L > 1;
-    static constexpr bool kLevelZeroFirst = true; ///< the pack begins with level 0
     shading::Params params;
     glm::vec3 light;
     float offset, coef[shading::kMaxLevels];
@@ -165,23 +164,8 @@ struct VoxelExaggerated {
     }
 };
 
-/// One voxel's pre-shading pair for lit shading: S the lit shade of its normal, D = 0.
-struct VoxelLit {
-    static constexpr int kLevels = 1;
-    static constexpr bool kScaleTerms = false;
-    static constexpr bool kLevelZeroFirst = false; ///< the pack holds the options' level
-    shading::Params params;
-    glm::vec3 light;
-    explicit VoxelLit(const FrameContext& f) : params(f.params), light(f.light) {}
-    void operator()(const Vec3s* rec, float& S, float& D) const
-    {
-        S = shading::lit(rec ? shadingNormal(rec[0]) : glm::vec3(0.0f), light, params);
-        D = 0.0f;
-    }
-};
-
-/// Pre-shaded lit or exaggerated shading (RenderOptions::preshade): the trilinear blend of the
-/// sample's cell's 8 voxel shades (V: VoxelLit, VoxelExaggerated), each computed once and kept in
+/// Pre-shaded exaggerated shading (RenderOptions::preshade): the trilinear blend of the sample's
+/// cell's 8 voxel shades (V: VoxelExaggerated<L>), each computed once and kept in
 /// the thread's ShadeCache table. The normal for the N layer is the exact path's (the level's
 /// blended gradient), computed only when the layer is asked for (RenderOptions::normalLayer).
 template<class V>
@@ -201,7 +185,7 @@ struct ShadePreshaded {
     float S[8], D[8];
 
     explicit ShadePreshaded(const FrameContext& f)
-        : pack(packHolding(f, V::kLevelZeroFirst ? 0 : f.options.level, V::kLevels)), voxel(f), packed(pack),
+        : pack(packHolding(f, 0, V::kLevels)), voxel(f), packed(pack),
           acc(pack.index->tree()), table(ShadeCache::table()), stamp(f.stamp), ambient(f.params.ambient),
           normalLayer(f.options.normalLayer), focus(V::kScaleTerms && bool(f.options.focus))
     {

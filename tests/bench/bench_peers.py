@@ -17,7 +17,7 @@ built outside the timed frame for both (VTK: a later frame, after its first buil
 and min-max structures; exshade: the render phase, after the scene build). "with build": both
 inside (VTK: its first frame, which also opens the window; exshade: scene build + render).
 Prints a markdown report. EXSHADE_BENCH_REPEATS sets the interleaved rounds (default 7)."""
-import gzip, os, re, shutil, struct, sys, tempfile, json
+import gzip, os, re, shutil, struct, subprocess, sys, tempfile, json
 sys.path.insert(0, os.path.dirname(__file__))
 from common import *
 
@@ -65,8 +65,8 @@ def fmt(v):
     return ",".join("%.6g" % x for x in v)
 
 
-def exshade(stack, args, tf=None):
-    cmd = [RENDER, stack, "-o", os.path.join(WORK, "peer.exr"), "--res", "512,512", "--step", "0.5", "--verbose"] + args
+def exshade(stack, args, tf=None, out="peer.exr"):
+    cmd = [RENDER, stack, "-o", os.path.join(WORK, out), "--res", "512,512", "--step", "0.5", "--verbose"] + args
     if tf:
         cmd += ["--tf", tf]
     t = run(cmd)
@@ -135,6 +135,8 @@ def main():
             add((g, "vtk", "on"), vtk(vtkargs + ["--shade", "on"]))
             add((g, "ex", "exaggerated"), exshade(stack, excam + ["--shading", "exaggerated"], tf))
             add((g, "ex", "lit"), exshade(stack, excam + ["--shading", "lit"], tf))
+            add((g, "ex", "exaggerated --preshade"), exshade(stack, excam + ["--shading", "exaggerated", "--preshade"], tf))
+            add((g, "ex", "lit --preshade"), exshade(stack, excam + ["--shading", "lit", "--preshade"], tf))
             add((g, "vtk", "off"), vtk(vtkargs + ["--shade", "off"]))
             add((g, "ex", "none"), exshade(stack, excam + ["--shading", "none"], tf))
             add((g, "vdb_render"), vdb_render(vdb_grids[g], vdb_cams[g]))
@@ -155,9 +157,9 @@ def main():
     print("| ground | VTK mode | VTK frame s | VTK first frame s | exshade model | exshade frame s | exshade build + frame s | "
           "exshade / VTK (frame) | target | M samples (shaded) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5}
+    targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5, "exaggerated --preshade": 0.5, "lit --preshade": 0.4}
     for g, (name, _, _, _) in enumerate(grounds):
-        for vmode, models in (("on", ("exaggerated", "lit")), ("off", ("none",))):
+        for vmode, models in (("on", ("exaggerated", "lit", "exaggerated --preshade", "lit --preshade")), ("off", ("none",))):
             vf, v1 = med((g, "vtk", vmode), "frame"), med((g, "vtk", vmode), "first")
             for m in models:
                 ef, eb = med((g, "ex", m), "render"), med((g, "ex", m), "build")
@@ -170,6 +172,20 @@ def main():
     for g, (name, _, _, _) in enumerate(grounds):
         vf, ef = med((g, "vdb_render"), "frame"), med((g, "ex", "exaggerated"), "render")
         print("| %s | %.4f | %.4f | %.2f |" % (name, vf, ef, ef / vf))
+    # pre-shading's error: its image against the exact path's, each ground and model (oiiotool --diff
+    # over all 512x512 pixels and channels, the clear background included; the EXR values are halves)
+    print("\n| ground | model | exact frame s | --preshade frame s | exact / preshade | RMS difference | PSNR dB | max difference |")
+    print("|---|---|---|---|---|---|---|---|")
+    for g, (name, excam, tf, _) in enumerate(grounds):
+        for m in ("exaggerated", "lit"):
+            exshade(stack, excam + ["--shading", m], tf, "exact.exr")
+            exshade(stack, excam + ["--shading", m, "--preshade"], tf, "preshade.exr")
+            d = subprocess.run(["oiiotool", os.path.join(WORK, "exact.exr"), os.path.join(WORK, "preshade.exr"), "--diff"],
+                               capture_output=True, text=True).stdout
+            ef, pf = med((g, "ex", m), "render"), med((g, "ex", m + " --preshade"), "render")
+            print("| %s | %s | %.4f | %.4f | %.2f | %.4f | %.1f | %.3f |" % (
+                name, m, ef, pf, ef / pf, number(r"RMS error = ([\d.eE+-]+)", d), number(r"Peak SNR = ([\d.eE+-]+)", d),
+                number(r"Max error\s*= ([\d.eE+-]+)", d)))
     t1, t2 = med(("t1",), "render"), med(("t2",), "render")
     print("\nexshade exaggerated on VTK's ground, 1 thread %.4f s, all %d threads %.4f s: %.2fx (target >= 1.8x)." %
           (t1, os.cpu_count(), t2, t1 / t2))
