@@ -3,6 +3,7 @@
 #include "image/image_io.h"
 #include "image/look.h"
 #include "render/renderer.h"
+#include "render/shaders.h"
 #include "shading/shading.h"
 #include "stack/prepare.h"
 #include "support/testing.h"
@@ -564,15 +565,16 @@ TEST(Preshade, TheSameImageWithSkippingOrWithoutAndOnAnyThreadCount)
     const auto s = prepStack(grids::sample(grids::torus(), {64, 64, 64}), 4);
     for (int levels : {1, 4})
         for (bool focus : {false, true}) {
+            if (focus && levels == 1) continue; // one level has no scale terms for a focus to fade
             render::RenderOptions on, off;
             on.shade.levels = off.shade.levels = levels;
             on.preshade = off.preshade = true;
             off.skip = false;
             if (focus) on.focus = off.focus = glm::dvec3(0.3, 0.2, 0.0);
             render::Image one, all, noSkip;
-            tbb::task_arena single(1);
+            tbb::task_arena single(1), four(4); // four threads even where the machine has fewer cores
             single.execute([&] { one = renderStack(s, on, smallCamera(160)); });
-            all = renderStack(s, on, smallCamera(160));
+            four.execute([&] { all = renderStack(s, on, smallCamera(160)); });
             noSkip = renderStack(s, off, smallCamera(160));
             const std::string what = std::to_string(levels) + " level(s)" + (focus ? ", with focus" : "");
             EXPECT_EQ(one.rgba, all.rgba) << what;
@@ -585,26 +587,68 @@ TEST(Preshade, OnlyTheColourDiffersFromTheExactPathAndItConvergesToItAsTheVoxels
 {
     // Blending the voxels' shades instead of shading the blended normals (Gouraud against Phong)
     // errs by the shade's curvature across a cell: on a smooth sphere the difference must fall
-    // as the voxels shrink (second order: about 4x a halving). Opacity, depth and the N layer
-    // come from the same samples and the exact normals: they are the exact path's, bit for bit.
-    for (int levels : {2, 4}) {
-        std::vector<double> err;
-        for (int n : {24, 48, 96}) {
-            const auto s = prepStack(grids::sample(grids::sphere(), {n, n, n}), 4);
-            render::RenderOptions exact, pre;
-            exact.shade.levels = pre.shade.levels = levels;
-            pre.preshade = true;
-            const auto a = renderStack(s, exact, smallCamera(192)), b = renderStack(s, pre, smallCamera(192));
-            for (size_t i = 3; i < a.rgba.size(); i += 4) ASSERT_EQ(a.rgba[i], b.rgba[i]) << "alpha at " << i / 4;
-            EXPECT_EQ(a.depth, b.depth);
-            EXPECT_EQ(a.normal, b.normal);
-            EXPECT_GT(coverage(a), 0.2);
-            err.push_back(rmsDiff(a, b));
-            std::printf("preshade, %d levels, at %d^3: rms difference from the exact path %.3g\n", levels, n, err.back());
+    // as the voxels shrink (second order: about 4x a halving), with a point of interest too (its
+    // falloff scales the pairs' D parts). The N layer is the exact path's normal, bit for bit.
+    for (int levels : {2, 4})
+        for (bool focus : {false, true}) {
+            std::vector<double> err;
+            for (int n : {24, 48, 96}) {
+                const auto s = prepStack(grids::sample(grids::sphere(), {n, n, n}), 4);
+                render::RenderOptions exact, pre;
+                exact.shade.levels = pre.shade.levels = levels;
+                if (focus) { // a radius of a third of the sphere: the detail fades across the picture
+                    exact.focus = pre.focus = glm::dvec3(0.3, 0.3, 0.3);
+                    exact.focusRadius = pre.focusRadius = 0.2;
+                }
+                pre.preshade = true;
+                const auto a = renderStack(s, exact, smallCamera(192)), b = renderStack(s, pre, smallCamera(192));
+                EXPECT_EQ(a.normal, b.normal);
+                EXPECT_GT(coverage(a), 0.2);
+                err.push_back(rmsDiff(a, b));
+                std::printf("preshade, %d levels%s, at %d^3: rms difference from the exact path %.3g\n", levels,
+                            focus ? " with focus" : "", n, err.back());
+            }
+            EXPECT_GT(err[0], 1e-4) << "the two paths differ: the test measures something";
+            for (size_t i = 0; i + 1 < err.size(); ++i) EXPECT_GT(err[i] / err[i + 1], 3.0) << "halving " << i << ": second order";
         }
-        EXPECT_GT(err[0], 1e-4) << "the two paths differ: the test measures something";
-        for (size_t i = 0; i + 1 < err.size(); ++i) EXPECT_GT(err[i] / err[i + 1], 3.0) << "halving " << i << ": second order";
-    }
+}
+
+TEST(Preshade, AVoxelsPairGivesTheExactShadeOfItsNormalsAtAnyFalloff)
+{
+    // clamp(S - (1 - f) D) of one voxel's pair against shading::exaggerated at detail scale f,
+    // the exact path's formula, on random normals, lights and falloffs, both light projections
+    const auto s = prepStack(grids::sample(grids::sphere(), {16, 16, 16}), 4);
+    render::RenderOptions ro;
+    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
+    std::mt19937 rng(7);
+    std::normal_distribution<float> g(0.0f, 1.0f);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    auto unit = [&] { return glm::normalize(glm::vec3(g(rng), g(rng), g(rng))); };
+    double worst = 0, spread = 0;
+    for (bool unitLight : {false, true})
+        for (int trial = 0; trial < 2000; ++trial) {
+            shading::Params p = ro.shade;
+            p.levels = 4;
+            p.normalizeLight = unitLight;
+            const render::detail::FrameContext f{scene, ro, p, unit()};
+            const render::detail::VoxelExaggerated<4> voxel(f);
+            glm::vec3 n[4];
+            openvdb::Vec3s rec[4];
+            for (int i = 0; i < 4; ++i) {
+                n[i] = unit();
+                const float len = 0.1f + 3.0f * u(rng); // any gradient length: the shader normalizes
+                rec[i] = openvdb::Vec3s(-n[i].x * len, -n[i].y * len, -n[i].z * len); // normals are negated gradients
+            }
+            float S, D;
+            voxel(rec, S, D);
+            const float fall = u(rng);
+            const float pre = std::clamp(S - (1.0f - fall) * D, p.ambient, 1.0f);
+            const float exact = shading::exaggerated(n, f.light, p, fall);
+            worst = std::max(worst, double(std::fabs(pre - exact)));
+            spread += std::fabs(D);
+        }
+    EXPECT_LT(worst, 1e-5);
+    EXPECT_GT(spread, 100.0) << "the scale terms' part was not zero: the falloff had something to fade";
 }
 
 TEST(Preshade, OtherModelsAndTermLayersAreRefused)

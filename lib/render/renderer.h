@@ -52,7 +52,7 @@ struct RenderOptions {
     /// cell (render/shade_cache.h), instead of shading the blended normals: faster, approximate
     /// (docs/BENCHMARKS.md charts its error against its time). No term layers.
     bool preshade = false;
-    bool normalLayer = true;                  ///< fill Image::normal (pre-shading computes it only when asked)
+    bool normalLayer = true;                  ///< pre-shading: fill Image::normal (the exact paths always do)
     void validate() const;
 };
 

@@ -138,7 +138,7 @@ struct ShadeExaggerated {
 
 /// One voxel's pre-shading pair {S, D} (render/shade_cache.h) for exaggerated shading of L
 /// levels: S = offset + sum_j coef_j c_j (before the clamp), D = the scale terms' part of it.
-/// A voxel without a record (null) has zero normals, as the exact path's corners do.
+/// Null (no record): the pair of zero normals, the shade of a cell none of whose voxels has one.
 template<int L>
 struct VoxelExaggerated {
     static constexpr int kLevels = L;
@@ -177,12 +177,13 @@ struct ShadePreshaded {
     tree::ValueAccessor<const Int32Tree> acc;
     ShadeCache::Entry* table;
     uint32_t stamp;
-    float ambient, emptyS, emptyD; ///< the pair of a voxel without a record
+    float ambient, emptyS, emptyD; ///< the pair of a cell without any record
+    bool partial = false;          ///< the current cell has voxels without a record (H[k] = 0)
     bool normalLayer, focus;
     Vec3d focusPoint, origin, dir;
     double invTwoR2 = 0.0;
     Coord cell{INT32_MIN, INT32_MIN, INT32_MIN};
-    float S[8], D[8];
+    float S[8], D[8], H[8]; ///< the cell's pairs, and 1 where a voxel has a record (else 0, its pair 0)
 
     explicit ShadePreshaded(const FrameContext& f)
         : pack(packHolding(f, 0, V::kLevels)), voxel(f), packed(pack),
@@ -212,11 +213,13 @@ struct ShadePreshaded {
         } else {
             fetchCell(acc, ijk, idx);
         }
+        partial = false;
         for (int k = 0; k < 8; ++k) {
             const int32_t r = idx[k];
+            H[k] = r < 0 ? 0.0f : 1.0f;
             if (r < 0) {
-                S[k] = emptyS;
-                D[k] = emptyD;
+                S[k] = D[k] = 0.0f;
+                partial = true;
                 continue;
             }
             ShadeCache::Entry& e = table[uint32_t(r) & ShadeCache::kMask];
@@ -238,10 +241,17 @@ struct ShadePreshaded {
             cell = ijk;
         }
         const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
-        float s = blendCell(S, u, v, w);
-        if (V::kScaleTerms && focus) {
-            const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
-            s -= (1.0f - f) * blendCell(D, u, v, w);
+        // over the voxels with a record only (their weights renormalized): a voxel outside the
+        // normal set lends no shade, as it lends the exact path's blended gradient no direction
+        const float h = partial ? blendCell(H, u, v, w) : 1.0f;
+        float s = emptyS;
+        if (h > 0.0f) {
+            s = blendCell(S, u, v, w);
+            if (V::kScaleTerms && focus) {
+                const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
+                s -= (1.0f - f) * blendCell(D, u, v, w);
+            }
+            if (partial) s /= h;
         }
         if (normalLayer) {
             Vec3s g;

@@ -136,7 +136,6 @@ def main():
             add((g, "ex", "exaggerated"), exshade(stack, excam + ["--shading", "exaggerated"], tf))
             add((g, "ex", "lit"), exshade(stack, excam + ["--shading", "lit"], tf))
             add((g, "ex", "exaggerated --preshade"), exshade(stack, excam + ["--shading", "exaggerated", "--preshade"], tf))
-            add((g, "ex", "lit --preshade"), exshade(stack, excam + ["--shading", "lit", "--preshade"], tf))
             add((g, "vtk", "off"), vtk(vtkargs + ["--shade", "off"]))
             add((g, "ex", "none"), exshade(stack, excam + ["--shading", "none"], tf))
             add((g, "vdb_render"), vdb_render(vdb_grids[g], vdb_cams[g]))
@@ -157,9 +156,9 @@ def main():
     print("| ground | VTK mode | VTK frame s | VTK first frame s | exshade model | exshade frame s | exshade build + frame s | "
           "exshade / VTK (frame) | target | M samples (shaded) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5, "exaggerated --preshade": 0.5, "lit --preshade": 0.4}
+    targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5, "exaggerated --preshade": 0.5}
     for g, (name, _, _, _) in enumerate(grounds):
-        for vmode, models in (("on", ("exaggerated", "lit", "exaggerated --preshade", "lit --preshade")), ("off", ("none",))):
+        for vmode, models in (("on", ("exaggerated", "exaggerated --preshade", "lit")), ("off", ("none",))):
             vf, v1 = med((g, "vtk", vmode), "frame"), med((g, "vtk", vmode), "first")
             for m in models:
                 ef, eb = med((g, "ex", m), "render"), med((g, "ex", m), "build")
@@ -177,7 +176,7 @@ def main():
     print("\n| ground | model | exact frame s | --preshade frame s | exact / preshade | RMS difference | PSNR dB | max difference |")
     print("|---|---|---|---|---|---|---|---|")
     for g, (name, excam, tf, _) in enumerate(grounds):
-        for m in ("exaggerated", "lit"):
+        for m in ("exaggerated",):
             exshade(stack, excam + ["--shading", m], tf, "exact.exr")
             exshade(stack, excam + ["--shading", m, "--preshade"], tf, "preshade.exr")
             d = subprocess.run(["oiiotool", os.path.join(WORK, "exact.exr"), os.path.join(WORK, "preshade.exr"), "--diff"],
