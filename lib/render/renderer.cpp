@@ -204,14 +204,12 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     Progress bar("render", uint64_t(tx) * ty, o.progress);
     switch (o.model) {
     case shading::Model::None: marchSkip<ShadeNone, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
-    case shading::Model::Lit:
-        marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile);
-        break;
+    case shading::Model::Lit: marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Toon: marchSkip<ShadeOneLevel<true>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Exaggerated:
         if (o.preshade)
-            marchLevels<PreshadedExaggerated, false>(f, camera, img, tstats, bar, tx, ty, kTile,
-                                                      std::make_integer_sequence<int, shading::kMaxLevels>());
+            marchLevels<ShadePreshaded, false>(f, camera, img, tstats, bar, tx, ty, kTile,
+                                                std::make_integer_sequence<int, shading::kMaxLevels>());
         else
             marchLevels<ShadeExaggerated, true>(f, camera, img, tstats, bar, tx, ty, kTile,
                                                 std::make_integer_sequence<int, shading::kMaxLevels>());

@@ -137,12 +137,10 @@ struct ShadeExaggerated {
 };
 
 /// One voxel's pre-shading pair {S, D} (render/shade_cache.h) for exaggerated shading of L
-/// levels: S = offset + sum_j coef_j c_j (before the clamp), D = the scale terms' part of it.
-/// Null (no record): the pair of zero normals, the shade of a cell none of whose voxels has one.
+/// levels, from its record: S = offset + sum_j coef_j c_j (before the clamp), D = the scale
+/// terms' part of it.
 template<int L>
 struct VoxelExaggerated {
-    static constexpr int kLevels = L;
-    static constexpr bool kScaleTerms = L > 1;
     shading::Params params;
     glm::vec3 light;
     float offset, coef[shading::kMaxLevels];
@@ -155,7 +153,7 @@ struct VoxelExaggerated {
     {
         glm::vec3 n[L];
         float terms[L];
-        for (int i = 0; i < L; ++i) n[i] = rec ? shadingNormal(rec[i]) : glm::vec3(0.0f);
+        for (int i = 0; i < L; ++i) n[i] = shadingNormal(rec[i]);
         shading::exaggeratedTerms(n, light, params, terms, L);
         float detail = 0.0f;
         for (int i = 0; i + 1 < L; ++i) detail += coef[i] * terms[i];
@@ -164,21 +162,22 @@ struct VoxelExaggerated {
     }
 };
 
-/// Pre-shaded exaggerated shading (RenderOptions::preshade): the trilinear blend of the sample's
-/// cell's 8 voxel shades (V: VoxelExaggerated<L>), each computed once and kept in
-/// the thread's ShadeCache table. The normal for the N layer is the exact path's (the level's
-/// blended gradient), computed only when the layer is asked for (RenderOptions::normalLayer).
-template<class V>
+/// Pre-shaded exaggerated shading of L levels (RenderOptions::preshade): the trilinear blend of
+/// the sample's cell's 8 voxel shades (VoxelExaggerated<L>), each computed once and kept in the
+/// thread's ShadeCache table. The normal for the N layer is the exact path's (level 0's blended
+/// gradient), computed only when the layer is asked for (RenderOptions::normalLayer).
+template<int L>
 struct ShadePreshaded {
     static constexpr bool kNormals = true;
+    static constexpr bool kScaleTerms = L > 1; ///< one level has no scale terms for a focus to fade
     const NormalPack& pack;
-    V voxel;
+    VoxelExaggerated<L> voxel;
     PackedTrilinear packed; ///< the N layer's normal
     tree::ValueAccessor<const Int32Tree> acc;
     ShadeCache::Entry* table;
     uint32_t stamp;
-    float ambient, emptyS, emptyD; ///< the pair of a cell without any record
-    bool partial = false;          ///< the current cell has voxels without a record (H[k] = 0)
+    float ambient;
+    bool partial = false; ///< the current cell has voxels without a record (H[k] = 0)
     bool normalLayer, focus;
     Vec3d focusPoint, origin, dir;
     double invTwoR2 = 0.0;
@@ -186,12 +185,11 @@ struct ShadePreshaded {
     float S[8], D[8], H[8]; ///< the cell's pairs, and 1 where a voxel has a record (else 0, its pair 0)
 
     explicit ShadePreshaded(const FrameContext& f)
-        : pack(packHolding(f, 0, V::kLevels)), voxel(f), packed(pack),
-          acc(pack.index->tree()), table(ShadeCache::table()), stamp(f.stamp), ambient(f.params.ambient),
-          normalLayer(f.options.normalLayer), focus(V::kScaleTerms && bool(f.options.focus))
+        : pack(packHolding(f, 0, L)), voxel(f), packed(pack), acc(pack.index->tree()), table(ShadeCache::table()),
+          stamp(f.stamp), ambient(f.params.ambient), normalLayer(f.options.normalLayer),
+          focus(kScaleTerms && bool(f.options.focus))
     {
         if (stamp == 0) throw std::logic_error("ShadePreshaded: the frame has no ShadeCache stamp");
-        voxel(nullptr, emptyS, emptyD);
         if (focus) {
             focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
             const double r = f.options.focusRadiusFor(f.scene);
@@ -242,12 +240,13 @@ struct ShadePreshaded {
         }
         const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         // over the voxels with a record only (their weights renormalized): a voxel outside the
-        // normal set lends no shade, as it lends the exact path's blended gradient no direction
+        // normal set lends no shade, as it lends the exact path's blended gradient no direction;
+        // a cell with none shades as zero normals do (every term 0: the offset)
         const float h = partial ? blendCell(H, u, v, w) : 1.0f;
-        float s = emptyS;
+        float s = voxel.offset;
         if (h > 0.0f) {
             s = blendCell(S, u, v, w);
-            if (V::kScaleTerms && focus) {
+            if (kScaleTerms && focus) {
                 const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
                 s -= (1.0f - f) * blendCell(D, u, v, w);
             }
@@ -263,8 +262,5 @@ struct ShadePreshaded {
         return std::clamp(s, ambient, 1.0f);
     }
 };
-
-template<int L>
-using PreshadedExaggerated = ShadePreshaded<VoxelExaggerated<L>>;
 
 } // namespace exshade::render::detail

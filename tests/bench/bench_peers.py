@@ -133,9 +133,11 @@ def main():
     for rep in range(REPEATS):
         for g, (name, excam, tf, vtkargs) in enumerate(grounds):
             add((g, "vtk", "on"), vtk(vtkargs + ["--shade", "on"]))
-            add((g, "ex", "exaggerated"), exshade(stack, excam + ["--shading", "exaggerated"], tf))
+            # the last round's exact and pre-shaded images stay for their diff below
+            add((g, "ex", "exaggerated"), exshade(stack, excam + ["--shading", "exaggerated"], tf, "exact-%d.exr" % g))
             add((g, "ex", "lit"), exshade(stack, excam + ["--shading", "lit"], tf))
-            add((g, "ex", "exaggerated --preshade"), exshade(stack, excam + ["--shading", "exaggerated", "--preshade"], tf))
+            add((g, "ex", "exaggerated --preshade"),
+                exshade(stack, excam + ["--shading", "exaggerated", "--preshade"], tf, "preshade-%d.exr" % g))
             add((g, "vtk", "off"), vtk(vtkargs + ["--shade", "off"]))
             add((g, "ex", "none"), exshade(stack, excam + ["--shading", "none"], tf))
             add((g, "vdb_render"), vdb_render(vdb_grids[g], vdb_cams[g]))
@@ -171,20 +173,18 @@ def main():
     for g, (name, _, _, _) in enumerate(grounds):
         vf, ef = med((g, "vdb_render"), "frame"), med((g, "ex", "exaggerated"), "render")
         print("| %s | %.4f | %.4f | %.2f |" % (name, vf, ef, ef / vf))
-    # pre-shading's error: its image against the exact path's, each ground and model (oiiotool --diff
-    # over all 512x512 pixels and channels, the clear background included; the EXR values are halves)
-    print("\n| ground | model | exact frame s | --preshade frame s | exact / preshade | RMS difference | PSNR dB | max difference |")
-    print("|---|---|---|---|---|---|---|---|")
-    for g, (name, excam, tf, _) in enumerate(grounds):
-        for m in ("exaggerated",):
-            exshade(stack, excam + ["--shading", m], tf, "exact.exr")
-            exshade(stack, excam + ["--shading", m, "--preshade"], tf, "preshade.exr")
-            d = subprocess.run(["oiiotool", os.path.join(WORK, "exact.exr"), os.path.join(WORK, "preshade.exr"), "--diff"],
-                               capture_output=True, text=True).stdout
-            ef, pf = med((g, "ex", m), "render"), med((g, "ex", m + " --preshade"), "render")
-            print("| %s | %s | %.4f | %.4f | %.2f | %.4f | %.1f | %.3f |" % (
-                name, m, ef, pf, ef / pf, number(r"RMS error = ([\d.eE+-]+)", d), number(r"Peak SNR = ([\d.eE+-]+)", d),
-                number(r"Max error\s*= ([\d.eE+-]+)", d)))
+    # pre-shading's error: the last round's pre-shaded image against its exact one, each ground
+    # (oiiotool --diff over all 512x512 pixels and channels, the clear background included; the
+    # EXR values are halves)
+    print("\n| ground | exact frame s | --preshade frame s | exact / preshade | RMS difference | PSNR dB | max difference |")
+    print("|---|---|---|---|---|---|---|")
+    for g, (name, _, _, _) in enumerate(grounds):
+        d = subprocess.run(["oiiotool", os.path.join(WORK, "exact-%d.exr" % g), os.path.join(WORK, "preshade-%d.exr" % g),
+                            "--diff"], capture_output=True, text=True).stdout
+        ef, pf = med((g, "ex", "exaggerated"), "render"), med((g, "ex", "exaggerated --preshade"), "render")
+        print("| %s | %.4f | %.4f | %.2f | %.4f | %.1f | %.3f |" % (
+            name, ef, pf, ef / pf, number(r"RMS error = ([\d.eE+-]+)", d), number(r"Peak SNR = ([\d.eE+-]+)", d),
+            number(r"Max error\s*= ([\d.eE+-]+)", d)))
     t1, t2 = med(("t1",), "render"), med(("t2",), "render")
     print("\nexshade exaggerated on VTK's ground, 1 thread %.4f s, all %d threads %.4f s: %.2fx (target >= 1.8x)." %
           (t1, os.cpu_count(), t2, t1 / t2))
