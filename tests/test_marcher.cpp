@@ -2,6 +2,7 @@
 // the occupancy tree (render/occupancy.h), the lattice walk over it (render/traversal.h) and the
 // normal pack (render/normal_pack.h) and the density bricks (render/density_bricks.h).
 #include "render/density_bricks.h"
+#include "render/lattice.h"
 #include "render/leaf_map.h"
 #include "render/normal_pack.h"
 #include "render/occupancy.h"
@@ -40,18 +41,55 @@ MaskTree::Ptr clusteredMask(uint32_t seed)
     return t;
 }
 
-/// Every k in [k0, k1] whose cell floor(o + k dt d) is active: what the walk must return.
-std::vector<int64_t> bruteForce(const MaskTree& t, const Vec3d& o, const Vec3d& d, double dt, int64_t k0, int64_t k1)
+/// Every k in [k0, k1] whose lattice point's cell is active: what the walk must return. Each
+/// point is computed on its own (at(k)), not stepped to.
+std::vector<int64_t> bruteForce(const MaskTree& t, const render::RayLattice& lat, int64_t k0, int64_t k1)
 {
     std::vector<int64_t> ks;
     for (int64_t k = k0; k <= k1; ++k) {
-        const Vec3d q = o + (double(k) * dt) * d;
-        if (t.isValueOn(Coord(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2]))))) ks.push_back(k);
+        render::RayLattice::Fixed P[3];
+        lat.at(k, P);
+        if (t.isValueOn(render::RayLattice::point(P).cell)) ks.push_back(k);
     }
     return ks;
 }
 
 } // namespace
+
+TEST(RayLattice, SteppingAndJumpingReachTheSamePointsNearTheExactOnes)
+{
+    std::mt19937 rng(12);
+    std::uniform_real_distribution<double> u(-1.0, 1.0), pos(-3000.0, 3000.0), step(0.01, 3.0);
+    std::uniform_int_distribution<int64_t> anchor(-1000, 1000);
+    for (int r = 0; r < 300; ++r) {
+        Vec3d o(pos(rng), pos(rng), pos(rng)), d(u(rng), u(rng), u(rng));
+        if (r % 5 == 0) d = Vec3d(0.0, -1.0, 0.0); // zero components, a negative one
+        if (d.length() < 1e-3) continue;
+        d.normalize();
+        const double dt = step(rng);
+        const int64_t ka = anchor(rng);
+        const render::RayLattice lat(o, d, dt, ka);
+        render::RayLattice::Fixed P[3];
+        lat.at(ka, P);
+        for (int64_t k = ka; k < ka + 5000; ++k, lat.step(P)) {
+            render::RayLattice::Fixed Q[3];
+            lat.at(k, Q);
+            ASSERT_TRUE(P[0] == Q[0] && P[1] == Q[1] && P[2] == Q[2]) << "stepping drifted from at(k) at k " << k;
+            if (k % 97 != 0) continue;
+            const render::LatticePoint p = render::RayLattice::point(P);
+            const Vec3d exact = o + (double(k) * dt) * d;
+            // the documented bound: half a unit of the last place for the anchor, half for each
+            // step (1e-9 covers the double arithmetic of the anchor and of `exact`)
+            const double bound = (double(k - ka) + 1.0) * 0.5 / render::RayLattice::kOne + 1e-9;
+            for (int a = 0; a < 3; ++a) {
+                const float f = a == 0 ? p.u : a == 1 ? p.v : p.w;
+                ASSERT_TRUE(f >= 0.0f && f < 1.0f) << "fraction " << f;
+                const double got = double(p.cell[a]) + double(f);
+                ASSERT_LE(std::fabs(got - exact[a]), bound) << "axis " << a << " k " << k;
+            }
+        }
+    }
+}
 
 TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
 {
@@ -73,15 +111,19 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
             d.normalize();
             const double dt = step(rng);
             const int64_t k0 = 0, k1 = int64_t(6000.0 / dt);
-            const auto want = bruteForce(*mask, o, d, dt, k0, k1);
+            const render::RayLattice lat(o, d, dt, k0);
+            const auto want = bruteForce(*mask, lat, k0, k1);
             std::vector<int64_t> got;
-            walk.begin(o, d, dt, k0, k1);
+            walk.begin(lat, k0, k1);
             int64_t k;
-            Vec3d p;
+            render::LatticePoint p;
             while (walk.next(k, p)) {
                 got.push_back(k);
-                const Vec3d q = o + (double(k) * dt) * d;
-                ASSERT_EQ(p, q) << "the point returned is the lattice point itself";
+                render::RayLattice::Fixed P[3];
+                lat.at(k, P);
+                const render::LatticePoint q = render::RayLattice::point(P);
+                ASSERT_TRUE(p.cell == q.cell && p.u == q.u && p.v == q.v && p.w == q.w)
+                    << "the point returned is the lattice point itself";
             }
             ASSERT_EQ(got, want) << "seed " << seed << " ray " << r << " dt " << dt << (withMap ? " (map)" : "");
             samples += uint64_t(k1 - k0 + 1);
@@ -98,16 +140,18 @@ TEST(LatticeWalk, AnEmptyTreeYieldsNothingAndAFullLeafEverySample)
 {
     MaskTree empty(false);
     render::LatticeWalk w0(empty);
-    w0.begin(Vec3d(-50, 0.5, 0.5), Vec3d(1, 0, 0), 0.5, 0, 200);
+    const render::RayLattice l0(Vec3d(-50, 0.5, 0.5), Vec3d(1, 0, 0), 0.5, 0);
+    w0.begin(l0, 0, 200);
     int64_t k;
-    Vec3d p;
+    render::LatticePoint p;
     EXPECT_FALSE(w0.next(k, p));
 
     MaskTree full(false);
     full.sparseFill(CoordBBox(Coord(0), Coord(7)), true, true);
     full.voxelizeActiveTiles();
     render::LatticeWalk w1(full);
-    w1.begin(Vec3d(-10.25, 3.5, 3.5), Vec3d(1, 0, 0), 0.5, 0, 100);
+    const render::RayLattice l1(Vec3d(-10.25, 3.5, 3.5), Vec3d(1, 0, 0), 0.5, 0);
+    w1.begin(l1, 0, 100);
     std::vector<int64_t> got;
     while (w1.next(k, p)) got.push_back(k);
     // x in [0, 8): t in [10.25, 18.25): k = 21 .. 36
@@ -325,12 +369,13 @@ TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)
             Vec3d dir(uu(rr), uu(rr), uu(rr));
             if (dir.length() < 1e-3) continue;
             dir.normalize();
-            walk.begin(Vec3d(20.0) - 60.0 * dir, dir, 0.4, 0, 400);
+            const render::RayLattice lat(Vec3d(20.0) - 60.0 * dir, dir, 0.4, 0);
+            walk.begin(lat, 0, 400);
             int64_t k;
-            Vec3d p;
+            render::LatticePoint p;
             while (walk.next(k, p)) {
                 ASSERT_EQ(walk.brickNumber(), collected.number(walk.leafOrigin()));
-                ASSERT_EQ(walk.leafOrigin(), Coord(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2]))) & ~7);
+                ASSERT_EQ(walk.leafOrigin(), p.cell & ~7);
                 ++checked;
             }
         }

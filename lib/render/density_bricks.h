@@ -88,12 +88,18 @@ public:
     static bool sample(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float x, float y, float z,
                        float& out)
     {
+        return sampleCell(b, origin, ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]), out);
+    }
+    /// The same, for the sample in cell ijk at fractions (u, v, w).
+    static bool sampleCell(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float u, float v,
+                           float w, float& out)
+    {
         const int o = offset(origin, ijk);
         if (o < 0) return false;
         const float* d = b + o;
         const float c[8] = {d[kCorner[0]], d[kCorner[1]], d[kCorner[2]], d[kCorner[3]],
                             d[kCorner[4]], d[kCorner[5]], d[kCorner[6]], d[kCorner[7]]};
-        out = blendCell(c, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2])); // Trilinear's blend
+        out = blendCell(c, u, v, w); // Trilinear's blend
         return true;
     }
 

@@ -1,21 +1,41 @@
 // exshade/render/integrator.h — front-to-back compositing along each pixel's ray.
-// Contract: a pixel's ray is clipped (slabs) to the density's active index box and, with Skip, to
-// the occupancy's cells too (the scene's march box: outside it every sample is transparent), then
-// sampled on its lattice t_k = k dt from the eye; with Skip, the lattice points are those LatticeWalk
-// returns (render/traversal.h: exactly the ones in active occupancy cells), without, every one:
-// the occupancy is built so that the points skipped have zero opacity, so the image is the same.
-// Opacity comes from the step-corrected table, colour times the shader's shade; compositing is
-// front to back with early termination at `termination`. The loop is templated on the shader,
-// on skipping and on term layers, so it carries no invariant branch. Tiles are independent:
-// the image does not depend on which thread marches which tile.
+// Contract: a pixel's ray is clipped (slabs) to the density's active index box, which fixes its
+// sample lattice t_k = k dt from the eye (render/lattice.h: fixed point, anchored at the box's
+// first lattice point, with skipping or without); with Skip the ray is clipped to the scene's
+// march box too (outside it every sample is transparent), and the lattice points sampled are
+// those LatticeWalk returns (render/traversal.h: exactly the ones in active occupancy cells),
+// without, every one: the occupancy is built so that the points skipped have zero opacity, so
+// the image is the same. Opacity comes from the step-corrected table, colour times the shader's
+// shade; compositing is front to back with early termination at `termination`. The loop is
+// templated on the shader, on skipping and on term layers, so it carries no invariant branch.
+// Tiles are independent: the image does not depend on which thread marches which tile.
 #pragma once
 #include "common/progress.h"
 #include "render/shaders.h"
+#include "render/lattice.h"
 #include "render/traversal.h"
 #include <tbb/blocked_range.h>
 #include <cmath>
 
 namespace exshade::render::detail {
+
+/// Clips the ray o + t d (index space) to `box` (slabs): false when it misses.
+inline bool clipRay(const Vec3d& o, const Vec3d& d, const BBoxd& box, double& t0, double& t1)
+{
+    t0 = 0.0;
+    t1 = INFINITY;
+    for (int a = 0; a < 3; ++a) {
+        if (std::fabs(d[a]) < 1e-300) {
+            if (o[a] < box.min()[a] || o[a] > box.max()[a]) return false;
+            continue;
+        }
+        double ta = (box.min()[a] - o[a]) / d[a], tb = (box.max()[a] - o[a]) / d[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    }
+    return t1 >= t0;
+}
 
 struct TileStats {
     uint64_t samples = 0, shaded = 0, jumps = 0;
@@ -30,8 +50,9 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const FloatGrid& density = *scene.stack().density;
     const auto& table = scene.table();
     const double dt = scene.stepWorld();
-    // skipping clips to the occupancy's box too; without, the reference marches the density's box
-    const BBoxd box = Skip ? scene.marchBox() : scene.indexBox();
+    // every ray is anchored in the density's box; skipping clips to the occupancy's march box too
+    const BBoxd& box = scene.indexBox();
+    const BBoxd& marchBox = scene.marchBox();
     if (Skip && !scene.anyVisible()) { // every pixel stays clear
         bar.add(uint64_t(r.size()));
         return;
@@ -54,47 +75,48 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                 const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
                 const Vec3d oi = xf.worldToIndex(ow);
                 const Vec3d di = xf.worldToIndex(ow + dw) - oi;
-                // clip to the index box (slabs)
-                double t0 = 0.0, t1 = INFINITY;
-                for (int a = 0; a < 3; ++a) {
-                    if (std::fabs(di[a]) < 1e-300) {
-                        if (oi[a] < box.min()[a] || oi[a] > box.max()[a]) { t0 = 1; t1 = 0; }
-                        continue;
-                    }
-                    double ta = (box.min()[a] - oi[a]) / di[a], tb = (box.max()[a] - oi[a]) / di[a];
-                    if (ta > tb) std::swap(ta, tb);
-                    t0 = std::max(t0, ta);
-                    t1 = std::min(t1, tb);
+                // clip to the index box (slabs): the lattice's anchor; with skipping, to the march box too
+                double t0, t1;
+                if (!clipRay(oi, di, box, t0, t1)) continue;
+                const int64_t ka = int64_t(std::ceil(t0 / dt));
+                int64_t k0 = ka, k1 = int64_t(std::floor(t1 / dt));
+                if (Skip) {
+                    double s0, s1;
+                    if (!clipRay(oi, di, marchBox, s0, s1)) continue;
+                    k0 = std::max(k0, int64_t(std::ceil(s0 / dt)));
+                    k1 = std::min(k1, int64_t(std::floor(s1 / dt)));
                 }
-                if (!(t1 >= t0)) continue;
+                if (k1 < k0) continue;
+                const RayLattice lattice(oi, di, dt, ka);
                 shade.beginRay(ow, dw);
-                const int64_t k0 = int64_t(std::ceil(t0 / dt)), k1 = int64_t(std::floor(t1 / dt));
                 float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
                 float alb[3] = {0, 0, 0}, lay[shading::kMaxLevels][3] = {};
                 glm::vec3 sNormal(0.0f), n0;
-                if (Skip) walk.begin(oi, di, dt, k0, k1);
+                if (Skip) walk.begin(lattice, k0, k1);
                 int64_t k = k0 - 1;
-                Vec3d p;
+                RayLattice::Fixed P[3];
+                if (!Skip) lattice.at(k0, P);
+                LatticePoint p;
                 for (;;) {
                     if (Skip) {
                         if (!walk.next(k, p)) break;
                     } else {
                         if (++k > k1) break;
-                        p = oi + (double(k) * dt) * di;
+                        p = RayLattice::point(P);
+                        lattice.step(P);
                     }
                     const double t = double(k) * dt;
-                    const float fx = float(p[0]), fy = float(p[1]), fz = float(p[2]);
                     // with skipping, the walk's leaf has the sample's density block (bricks)
                     float v;
                     const float* brick = Skip ? walk.brick() : nullptr;
-                    if (!brick || !DensityBricks::sample(brick, walk.leafOrigin(), cellOf(fx, fy, fz), fx, fy, fz, v))
-                        v = dens(fx, fy, fz);
+                    if (!brick || !DensityBricks::sampleCell(brick, walk.leafOrigin(), p.cell, p.u, p.v, p.w, v))
+                        v = dens(p.cell, p.u, p.v, p.w);
                     ++ts.samples;
                     const auto c = table(v);
                     if (c[3] <= 0.0f) continue;
                     ++ts.shaded;
                     const SampleSite site{Skip ? walk.brickNumber() : -1, walk.leafOrigin()};
-                    const float s = shade(fx, fy, fz, t, site, n0, terms);
+                    const float s = shade(p, t, site, n0, terms);
                     const float w = (1.0f - A) * c[3];
                     C[0] += w * c[0] * s;
                     C[1] += w * c[1] * s;

@@ -54,10 +54,17 @@ public:
     EXSHADE_ALWAYS_INLINE void levels(float x, float y, float z, openvdb::Vec3s* out, int32_t brick = -1,
                                       const openvdb::Coord& origin = openvdb::Coord())
     {
+        const openvdb::Coord ijk = cellOf(x, y, z);
+        levels<L>(ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]), out, brick, origin);
+    }
+    /// The same, for the sample in cell ijk at fractions (u, v, w) in [0, 1).
+    template<int L>
+    EXSHADE_ALWAYS_INLINE void levels(const openvdb::Coord& ijk, float u, float v, float w, openvdb::Vec3s* out,
+                                      int32_t brick = -1, const openvdb::Coord& origin = openvdb::Coord())
+    {
         static_assert(L >= 1 && L <= 8, "1 to 8 levels");
         // L <= mPack.levels (the callers check): a record's last vector then ends at most 3
         // floats past it, inside the next record or the array's padding
-        const openvdb::Coord ijk = cellOf(x, y, z);
         if (ijk != mCell) { // consecutive samples in one cell reuse its 8 indices
             const int off = brick >= 0 && size_t(brick) < mPack.bricks ? DensityBricks::offset(origin, ijk) : -1;
             if (off >= 0) { // in the brick's leaf: its block holds the 8 indices
@@ -68,7 +75,6 @@ public:
             }
             mCell = ijk;
         }
-        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
         const float wx[2] = {1.0f - u, u}, wy[2] = {1.0f - v, v}, wz[2] = {1.0f - w, w};
         const size_t stride = size_t(mPack.levels);
         // the record's 3L floats as whole 4-float vectors (the array is padded for the last one's

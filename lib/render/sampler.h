@@ -72,11 +72,16 @@ public:
     EXSHADE_ALWAYS_INLINE ValueT operator()(float x, float y, float z)
     {
         const openvdb::Coord ijk = cellOf(x, y, z);
+        return (*this)(ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]));
+    }
+    /// The sample in cell ijk at fractions (u, v, w) in [0, 1).
+    EXSHADE_ALWAYS_INLINE ValueT operator()(const openvdb::Coord& ijk, float u, float v, float w)
+    {
         if (ijk != mCell) {
             fetchCell(mAcc, ijk, mC);
             mCell = ijk;
         }
-        return blendCell(mC, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]));
+        return blendCell(mC, u, v, w);
     }
 
 private:

@@ -1,11 +1,13 @@
 // exshade/render/shaders.h — the per-sample shaders, one type per shading model.
 // Contract: a shader has one instance per thread (it owns its accessors) and is fixed for the
 // frame (FrameContext); beginRay() is called per pixel, and operator() returns the shade of a
-// sample at index-space (x, y, z), at distance t along the ray, with the normal for the N layer
-// in n0 and, for term layers, the exaggerated terms in `terms`. Being types, not a switch, they
+// sample at lattice point p (its cell and fractions, render/lattice.h), at distance t along the
+// ray, with the normal for the N layer in n0 and, for term layers, the exaggerated terms in
+// `terms`. Being types, not a switch, they
 // let the integrator (render/integrator.h) carry no branch on the model in its loop. Shading
 // normals are the negated normalized gradients (density grows inward), in world space.
 #pragma once
+#include "render/lattice.h"
 #include "render/normal_pack.h"
 #include "render/renderer.h"
 #include "render/sampler.h"
@@ -46,14 +48,14 @@ struct FrameContext {
 
 /// The shaders, one type per model, so the marcher's inner loop has no branch on the model.
 /// Each has one instance per thread (it owns accessors); beginRay() is called per pixel, and
-/// operator() returns the shade of a sample at index-space (x, y, z), at distance t along the
+/// operator() returns the shade of a sample at lattice point p, at distance t along the
 /// ray, with the normal for the N layer in n0 and, for layers, the terms in `terms`.
 struct ShadeNone {
     static constexpr bool kNormals = false;
     explicit ShadeNone(const FrameContext&) {}
     int termCount() const { return 0; }
     void beginRay(const Vec3d&, const Vec3d&) {}
-    float operator()(float, float, float, double, const SampleSite&, glm::vec3& n0, float*)
+    float operator()(const LatticePoint&, double, const SampleSite&, glm::vec3& n0, float*)
     {
         n0 = glm::vec3(0.0f);
         return 1.0f;
@@ -84,10 +86,10 @@ struct ShadeOneLevel {
         : packed(packHolding(f, f.options.level, 1)), params(f.params), light(f.light) {}
     int termCount() const { return 0; }
     void beginRay(const Vec3d&, const Vec3d&) {}
-    float operator()(float x, float y, float z, double, const SampleSite& site, glm::vec3& n0, float*)
+    float operator()(const LatticePoint& p, double, const SampleSite& site, glm::vec3& n0, float*)
     {
         Vec3s g;
-        packed.levels<1>(x, y, z, &g, site.brick, site.origin);
+        packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin);
         n0 = shadingNormal(g);
         return Toon ? shading::toon(n0, light, params) : shading::lit(n0, light, params);
     }
@@ -118,11 +120,11 @@ struct ShadeExaggerated {
     }
     int termCount() const { return L; }
     void beginRay(const Vec3d& o, const Vec3d& d) { origin = o; dir = d; }
-    float operator()(float x, float y, float z, double t, const SampleSite& site, glm::vec3& n0, float* terms)
+    float operator()(const LatticePoint& p, double t, const SampleSite& site, glm::vec3& n0, float* terms)
     {
         Vec3s g[L];
         glm::vec3 n[L];
-        packed.levels<L>(x, y, z, g, site.brick, site.origin);
+        packed.levels<L>(p.cell, p.u, p.v, p.w, g, site.brick, site.origin);
         for (int i = 0; i < L; ++i) n[i] = shadingNormal(g[i]);
         n0 = n[0];
         shading::exaggeratedTerms(n, light, params, terms, L);
@@ -231,14 +233,13 @@ struct ShadePreshaded {
         }
     }
 
-    float operator()(float x, float y, float z, double t, const SampleSite& site, glm::vec3& n0, float*)
+    float operator()(const LatticePoint& p, double t, const SampleSite& site, glm::vec3& n0, float*)
     {
-        const Coord ijk = cellOf(x, y, z);
-        if (ijk != cell) {
-            corners(ijk, site);
-            cell = ijk;
+        if (p.cell != cell) {
+            corners(p.cell, site);
+            cell = p.cell;
         }
-        const float u = x - float(ijk[0]), v = y - float(ijk[1]), w = z - float(ijk[2]);
+        const float u = p.u, v = p.v, w = p.w;
         // over the voxels with a record only (their weights renormalized): a voxel outside the
         // normal set lends no shade, as it lends the exact path's blended gradient no direction;
         // a cell with none shades as zero normals do (every term 0: the offset)
@@ -254,7 +255,7 @@ struct ShadePreshaded {
         }
         if (normalLayer) {
             Vec3s g;
-            packed.levels<1>(x, y, z, &g, site.brick, site.origin);
+            packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin);
             n0 = shadingNormal(g);
         } else {
             n0 = glm::vec3(0.0f);

@@ -197,6 +197,8 @@ TransferTable::TransferTable(const TransferFunction& tf, double stepRatio, int n
         c[3] = c[3] >= 1.0f ? 1.0f : float(1.0 - std::pow(1.0 - double(c[3]), stepRatio));
         rgba[i] = c;
     }
+    rgba.resize(n + 1);
+    rgba[n] = rgba[n - 1]; // operator() reads entry i + 1 unchecked
     visiblePrefix.assign(n + 1, 0);
     for (int i = 0; i < n; ++i) visiblePrefix[i + 1] = visiblePrefix[i] + (rgba[i][3] > 0.0f ? 1 : 0);
 }

@@ -9,6 +9,7 @@
 #pragma once
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -62,7 +63,7 @@ private:
 struct TransferTable {
     float lo = 0, scale = 0;
     int size = 0;
-    std::vector<std::array<float, 4>> rgba;
+    std::vector<std::array<float, 4>> rgba; ///< size + 1 entries: the last is repeated
     std::vector<int> visiblePrefix; ///< visiblePrefix[i] = entries with alpha > 0 among [0, i)
     /// `stepRatio` = step length / reference length; alpha' = 1 - (1 - alpha)^stepRatio.
     TransferTable(const TransferFunction& tf, double stepRatio, int size = 4096);
@@ -79,18 +80,26 @@ struct TransferTable {
     float position(float v) const
     {
         const float f = (v - lo) * scale;
-        // written so that a NaN lands on entry 0, never on an out-of-range index
-        return f > 0.0f ? (f < float(size - 1) ? f : float(size - 1)) : 0.0f;
+        // max(0, f) first, so that a NaN lands on entry 0, never on an out-of-range index (the
+        // two compile to maxss and minss: no branch)
+        return std::min(std::max(0.0f, f), float(size - 1));
     }
+    /// Colour and opacity at v, linear between entries. rgba holds a copy of the last entry past
+    /// the end, so the upper neighbour needs no bound check; the four channels blend as one vector
+    /// (the same IEEE operations per channel as four scalar blends).
     std::array<float, 4> operator()(float v) const
     {
+        using Float4 = float __attribute__((vector_size(16)));
         const float f = position(v);
         const int i = int(f);
-        const int j = i + 1 < size ? i + 1 : i;
         const float t = f - float(i);
-        const auto& a = rgba[i];
-        const auto& b = rgba[j];
-        return {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]), a[3] + t * (b[3] - a[3])};
+        Float4 a, b;
+        std::memcpy(&a, rgba[size_t(i)].data(), sizeof a);
+        std::memcpy(&b, rgba[size_t(i) + 1].data(), sizeof b);
+        const Float4 r = a + t * (b - a);
+        std::array<float, 4> out;
+        std::memcpy(out.data(), &r, sizeof r);
+        return out;
     }
 };
 

@@ -1,18 +1,21 @@
 // exshade/render/traversal.h — one ray's walk over its sample lattice through the occupancy tree.
-// Contract: a ray in index space, p(t) = o + t d, samples at t_k = k dt for k in [k0, k1] (one
-// lattice per ray, fixed by the eye, so skipping changes the work and never the image). next()
-// returns, in increasing order, exactly the k whose cell floor(p(t_k)) is active in the
-// occupancy tree (render/occupancy.h): every non-empty cell the ray samples is visited, no empty
-// one is. In the style of NanoVDB's HDDA it walks the tree incrementally: inside the current
-// leaf a sample costs one bit test (the leaf is kept, not looked up again); a sample that leaves
-// it probes the tree once, and when it lands in a missing node of any level (8^3, 128^3,
-// 4096^3) the walk jumps to the last lattice point safely inside that node in one step. The tree
-// must hold no active tiles (buildOccupancy guarantees it). With a LeafMap of the same tree (and
-// bricks), entering a leaf reads the map instead of the tree, and a missing leaf is jumped as its
-// 8^3 node, or as its 32^3 block when the map's coarse level has no leaf there: the same samples,
+// Contract: a ray's fixed-point sample lattice (render/lattice.h), k in [k0, k1]: one lattice
+// per ray, anchored by the marcher the same way with skipping or without, so skipping changes the
+// work and never the image. next() returns, in increasing order, exactly the k whose cell (the
+// lattice point's, LatticePoint::cell) is active in the occupancy tree (render/occupancy.h):
+// every non-empty cell the ray samples is visited, no empty one is. In the style of NanoVDB's
+// HDDA it walks the tree incrementally: inside the current leaf a sample costs a few integer adds
+// and one bit test (the leaf is kept, not looked up again); a sample that leaves it probes the
+// tree once, and when it lands in a missing node of any level (8^3, 128^3, 4096^3) the walk jumps
+// to the last lattice point inside that node in one step (estimated in double, then checked on
+// the lattice itself, so no point outside the node is ever skipped). The tree must hold no
+// active tiles (buildOccupancy guarantees it). With a LeafMap of the same tree (and bricks),
+// entering a leaf reads the map instead of the tree, and a missing leaf is jumped as its 8^3
+// node, or as its 32^3 block when the map's coarse level has no leaf there: the same samples,
 // fewer instructions. One walker per thread (it owns an accessor); begin() starts a ray.
 #pragma once
 #include "render/density_bricks.h"
+#include "render/lattice.h"
 #include "render/leaf_map.h"
 #include "render/sampler.h"
 #include <openvdb/openvdb.h>
@@ -33,34 +36,40 @@ public:
     {
     }
 
-    void begin(const openvdb::Vec3d& origin, const openvdb::Vec3d& dir, double dt, int64_t k0, int64_t k1)
+    /// Starts a ray: its lattice (kept by reference: it must outlive the walk) and [k0, k1].
+    void begin(const RayLattice& lattice, int64_t k0, int64_t k1)
     {
-        mO = origin;
-        mD = dir;
+        mLat = &lattice;
+        const openvdb::Vec3d& dir = lattice.dir();
         for (int a = 0; a < 3; ++a) mInv[a] = dir[a] != 0.0 ? 1.0 / dir[a] : 0.0;
-        mDt = dt;
         mK = k0;
         mK1 = k1;
+        lattice.at(k0, mP);
     }
 
-    /// The next lattice index whose cell is active, and its index-space point; false past k1.
+    /// The next lattice index whose cell is active, and its point; false past k1.
     /// Inline: a sample in the current leaf costs a few instructions; leaving the leaf (a probe,
     /// perhaps a jump) is out of line.
-    EXSHADE_ALWAYS_INLINE bool next(int64_t& k, openvdb::Vec3d& p)
+    EXSHADE_ALWAYS_INLINE bool next(int64_t& k, LatticePoint& p)
     {
         while (mK <= mK1) {
-            const openvdb::Vec3d q = mO + (double(mK) * mDt) * mD;
-            const openvdb::Coord ijk(fastFloor(q[0]), fastFloor(q[1]), fastFloor(q[2]));
-            if (mLeaf && (ijk & ~7) == mLeafOrigin) {
-                if (mLeaf->isValueOn(ijk)) {
+            const int x = RayLattice::cellOf(mP[0]), y = RayLattice::cellOf(mP[1]), z = RayLattice::cellOf(mP[2]);
+            if (mLeaf && (x & ~7) == mLeafOrigin[0] && (y & ~7) == mLeafOrigin[1] && (z & ~7) == mLeafOrigin[2]) {
+                const bool on = mLeaf->getValueMask().isOn(unsigned(((x & 7) << 6) | ((y & 7) << 3) | (z & 7)));
+                if (on) {
                     k = mK++;
-                    p = q;
+                    p.cell = openvdb::Coord(x, y, z);
+                    p.u = RayLattice::fraction(mP[0]);
+                    p.v = RayLattice::fraction(mP[1]);
+                    p.w = RayLattice::fraction(mP[2]);
+                    mLat->step(mP);
                     return true;
                 }
                 ++mK; // an empty cell: the next sample
+                mLat->step(mP);
                 continue;
             }
-            enterLeaf(ijk);
+            enterLeaf(openvdb::Coord(x, y, z));
         }
         return false;
     }
@@ -73,8 +82,9 @@ public:
     const openvdb::Coord& leafOrigin() const { return mLeafOrigin; }
 
 private:
-    /// The sample at mK left the current leaf: probe the tree at its cell; in a missing node,
-    /// jump across it (mK moves past the node's last lattice point), else make its leaf current.
+    /// The sample at mK (cell ijk) left the current leaf: probe the tree at its cell; in a
+    /// missing node, jump across it (mK moves past the node's last lattice point), else make its
+    /// leaf current.
     EXSHADE_NOINLINE void enterLeaf(const openvdb::Coord& ijk)
     {
         if (mMap) {
@@ -88,7 +98,6 @@ private:
             mLeaf = nullptr;
             // an empty 32^3 block may lie in a larger missing node (wide, sparse scenes): ask the tree then
             jumpNode(ijk, mMap->coarseEmpty(ijk) ? std::max(32, treeNodeSide(ijk)) : 8);
-            ++mK;
             return;
         }
         mLeaf = mAcc.probeConstLeaf(ijk);
@@ -97,11 +106,8 @@ private:
             if (mBricks) mBrickNo = mBricks->number(mLeafOrigin);
             return;
         }
-        jumpAcross(ijk); // a missing node (the tree holds no active tiles)
-        ++mK;
+        jumpNode(ijk, treeNodeSide(ijk)); // a missing node (the tree holds no active tiles)
     }
-
-    void jumpAcross(const openvdb::Coord& ijk) { jumpNode(ijk, treeNodeSide(ijk)); }
 
     /// The side of the tree's deepest node holding ijk (8 for a missing leaf in a present node).
     int treeNodeSide(const openvdb::Coord& ijk)
@@ -110,18 +116,33 @@ private:
         return kDims[mAcc.getValueDepth(ijk) + 1];
     }
 
-    /// Moves mK to the last lattice point inside the empty, D-aligned cube holding ijk.
+    /// Moves mK past the last lattice point inside the empty, D-aligned cube holding ijk (the
+    /// cell of the point at mK), and mP to the point there.
     void jumpNode(const openvdb::Coord& ijk, int D)
     {
+        const openvdb::Vec3d& o = mLat->origin();
+        const openvdb::Vec3d& d = mLat->dir();
         double te = INFINITY; // where the ray leaves the empty node
         for (int a = 0; a < 3; ++a) {
             const double c0 = double(ijk[a] & ~(D - 1));
-            if (mD[a] > 0) te = std::min(te, (c0 + D - mO[a]) * mInv[a]);
-            else if (mD[a] < 0) te = std::min(te, (c0 - mO[a]) * mInv[a]);
+            if (d[a] > 0) te = std::min(te, (c0 + D - o[a]) * mInv[a]);
+            else if (d[a] < 0) te = std::min(te, (c0 - o[a]) * mInv[a]);
         }
-        // the last lattice point safely inside the node; the loop's ++ steps past it
-        const int64_t kk = int64_t(std::floor(te / mDt - 0.01));
-        if (kk > mK) mK = kk;
+        // the last lattice point inside the node, estimated in double, then checked on the
+        // lattice: the points from mK to it lie on one segment inside the (convex) node
+        int64_t kk = int64_t(std::floor(te / mLat->dt() - 0.01));
+        kk = std::clamp(kk, mK, std::max(mK, mK1));
+        const openvdb::Coord lo = ijk & ~(D - 1);
+        while (kk > mK) {
+            RayLattice::Fixed P[3];
+            mLat->at(kk, P);
+            bool inside = true;
+            for (int a = 0; a < 3; ++a) inside = inside && unsigned(RayLattice::cellOf(P[a])) - unsigned(lo[a]) < unsigned(D);
+            if (inside) break;
+            --kk;
+        }
+        mK = kk + 1; // the point at kk (or at mK, when nothing lay further) is in the empty node
+        mLat->at(mK, mP);
         ++mJumps;
     }
 
@@ -131,8 +152,9 @@ private:
     const openvdb::MaskTree::LeafNodeType* mLeaf = nullptr;
     int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;
-    openvdb::Vec3d mO, mD, mInv;
-    double mDt = 1.0;
+    const RayLattice* mLat = nullptr;
+    openvdb::Vec3d mInv;
+    RayLattice::Fixed mP[3] = {0, 0, 0}; ///< the point at mK
     int64_t mK = 0, mK1 = -1;
     uint64_t mJumps = 0;
 };
