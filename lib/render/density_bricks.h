@@ -91,7 +91,7 @@ public:
         return sampleCell(b, origin, ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]), out);
     }
     /// The same, for the sample in cell ijk at fractions (u, v, w).
-    static bool sampleCell(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float u, float v,
+    EXSHADE_ALWAYS_INLINE static bool sampleCell(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float u, float v,
                            float w, float& out)
     {
         const int o = offset(origin, ijk);

@@ -35,9 +35,15 @@ public:
     {
         const openvdb::Vec3d a = origin + (double(ka) * dt) * dir;
         for (int i = 0; i < 3; ++i) {
-            mA[i] = Fixed(std::llround(a[i] * kOne));
-            mS[i] = Fixed(std::llround(dt * dir[i] * kOne));
+            mA[i] = toFixed(a[i]);
+            mS[i] = toFixed(dt * dir[i]);
         }
+    }
+    /// x in fixed point, rounded to nearest (halves away from zero); inline, no libm call.
+    static Fixed toFixed(double x)
+    {
+        const double s = x * kOne;
+        return Fixed(s + (s >= 0.0 ? 0.5 : -0.5));
     }
 
     const openvdb::Vec3d& origin() const { return mO; }

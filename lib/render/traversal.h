@@ -54,7 +54,8 @@ public:
     {
         while (mK <= mK1) {
             const int x = RayLattice::cellOf(mP[0]), y = RayLattice::cellOf(mP[1]), z = RayLattice::cellOf(mP[2]);
-            if (mLeaf && (x & ~7) == mLeafOrigin[0] && (y & ~7) == mLeafOrigin[1] && (z & ~7) == mLeafOrigin[2]) {
+            // in the current leaf: the same bits as its origin above the low three, on every axis
+            if (mLeaf && (((x ^ mLeafOrigin[0]) | (y ^ mLeafOrigin[1]) | (z ^ mLeafOrigin[2])) & ~7) == 0) {
                 const bool on = mLeaf->getValueMask().isOn(unsigned(((x & 7) << 6) | ((y & 7) << 3) | (z & 7)));
                 if (on) {
                     k = mK++;
@@ -130,7 +131,9 @@ private:
         }
         // the last lattice point inside the node, estimated in double, then checked on the
         // lattice: the points from mK to it lie on one segment inside the (convex) node
-        int64_t kk = int64_t(std::floor(te / mLat->dt() - 0.01));
+        const double q = te / mLat->dt() - 0.01;
+        int64_t kk = int64_t(q); // floor, inline
+        if (double(kk) > q) --kk;
         kk = std::clamp(kk, mK, std::max(mK, mK1));
         const openvdb::Coord lo = ijk & ~(D - 1);
         while (kk > mK) {
