@@ -45,6 +45,7 @@ public:
         mK = k0;
         mK1 = k1;
         lattice.at(k0, mP);
+        for (int a = 0; a < 3; ++a) mS[a] = lattice.stepFixed()[a];
     }
 
     /// The next lattice index whose cell is active, and its point; false past k1.
@@ -52,26 +53,44 @@ public:
     /// perhaps a jump) is out of line.
     EXSHADE_ALWAYS_INLINE bool next(int64_t& k, LatticePoint& p)
     {
-        while (mK <= mK1) {
-            const int x = RayLattice::cellOf(mP[0]), y = RayLattice::cellOf(mP[1]), z = RayLattice::cellOf(mP[2]);
+        // the loop's state in locals (registers), written back when it leaves the loop or the leaf
+        int64_t K = mK;
+        RayLattice::Fixed X = mP[0], Y = mP[1], Z = mP[2];
+        const RayLattice::Fixed SX = mS[0], SY = mS[1], SZ = mS[2];
+        while (K <= mK1) {
+            const int x = RayLattice::cellOf(X), y = RayLattice::cellOf(Y), z = RayLattice::cellOf(Z);
             // in the current leaf: the same bits as its origin above the low three, on every axis
             if (mLeaf && (((x ^ mLeafOrigin[0]) | (y ^ mLeafOrigin[1]) | (z ^ mLeafOrigin[2])) & ~7) == 0) {
                 const bool on = mLeaf->getValueMask().isOn(unsigned(((x & 7) << 6) | ((y & 7) << 3) | (z & 7)));
                 if (on) {
-                    k = mK++;
+                    k = K;
                     p.cell = openvdb::Coord(x, y, z);
-                    p.u = RayLattice::fraction(mP[0]);
-                    p.v = RayLattice::fraction(mP[1]);
-                    p.w = RayLattice::fraction(mP[2]);
-                    mLat->step(mP);
+                    p.u = RayLattice::fraction(X);
+                    p.v = RayLattice::fraction(Y);
+                    p.w = RayLattice::fraction(Z);
+                    mK = K + 1;
+                    mP[0] = X + SX;
+                    mP[1] = Y + SY;
+                    mP[2] = Z + SZ;
                     return true;
                 }
-                ++mK; // an empty cell: the next sample
-                mLat->step(mP);
+                ++K; // an empty cell: the next sample
+                X += SX;
+                Y += SY;
+                Z += SZ;
                 continue;
             }
+            mK = K;
+            mP[0] = X;
+            mP[1] = Y;
+            mP[2] = Z;
             enterLeaf(openvdb::Coord(x, y, z));
+            K = mK;
+            X = mP[0];
+            Y = mP[1];
+            Z = mP[2];
         }
+        mK = K;
         return false;
     }
 
@@ -158,6 +177,7 @@ private:
     const RayLattice* mLat = nullptr;
     openvdb::Vec3d mInv;
     RayLattice::Fixed mP[3] = {0, 0, 0}; ///< the point at mK
+    RayLattice::Fixed mS[3] = {0, 0, 0}; ///< the lattice's step
     int64_t mK = 0, mK1 = -1;
     uint64_t mJumps = 0;
 };
