@@ -2,6 +2,7 @@
 // the occupancy tree (render/occupancy.h), the lattice walk over it (render/traversal.h) and the
 // normal pack (render/normal_pack.h) and the density bricks (render/density_bricks.h).
 #include "render/density_bricks.h"
+#include "render/integrator.h"
 #include "render/lattice.h"
 #include "render/leaf_map.h"
 #include "render/normal_pack.h"
@@ -89,6 +90,59 @@ TEST(RayLattice, SteppingAndJumpingReachTheSamePointsNearTheExactOnes)
             }
         }
     }
+}
+
+TEST(RaySpan, SkippingKeepsEveryLatticePointInTheMarchBox)
+{
+    // the skipping span must hold every k of the unskipped span whose lattice point lies in the
+    // march box, faces included: half the rays put a lattice point on a face of it in double
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<double> u(-1.0, 1.0), unit(0.0, 1.0), step(0.01, 2.0);
+    std::uniform_int_distribution<int> corner(-60, 0), side(1, 120), kstar(0, 3000);
+    size_t checked = 0, onFace = 0;
+    for (int r = 0; r < 3000; ++r) {
+        Vec3d ilo, ihi, mlo, mhi;
+        for (int a = 0; a < 3; ++a) {
+            ilo[a] = corner(rng);
+            ihi[a] = ilo[a] + side(rng);
+            mlo[a] = std::floor(ilo[a] + unit(rng) * (ihi[a] - ilo[a]));
+            mhi[a] = std::min(ihi[a], mlo[a] + 1.0 + std::floor(unit(rng) * (ihi[a] - mlo[a])));
+        }
+        const BBoxd index(ilo, ihi), march(mlo, mhi);
+        Vec3d d(u(rng), u(rng), u(rng));
+        if (d.length() < 1e-3) continue;
+        d.normalize();
+        const double dt = step(rng);
+        Vec3d o(u(rng) * 300.0, u(rng) * 300.0, u(rng) * 300.0);
+        if (r % 2 == 0) { // lattice point k* on a face of the march box
+            Vec3d q(mlo[0] + unit(rng) * (mhi[0] - mlo[0]), mlo[1] + unit(rng) * (mhi[1] - mlo[1]),
+                    mlo[2] + unit(rng) * (mhi[2] - mlo[2]));
+            const int a = r / 2 % 3;
+            q[a] = r % 4 == 0 ? mlo[a] : mhi[a];
+            o = q - (double(kstar(rng)) * dt) * d;
+        }
+        int64_t ka, kb, k0, k1, ka2;
+        if (!render::detail::raySpan(o, d, dt, index, nullptr, ka, k0, kb)) continue;
+        ASSERT_EQ(k0, ka);
+        const bool any = render::detail::raySpan(o, d, dt, index, &march, ka2, k0, k1);
+        if (any) ASSERT_EQ(ka2, ka) << "the anchor does not depend on skipping";
+        const render::RayLattice lat(o, d, dt, ka);
+        for (int64_t k = ka; k <= kb; ++k) {
+            const Vec3d p = lat.indexPoint(k);
+            bool in = true, face = false;
+            for (int a = 0; a < 3; ++a) {
+                in = in && p[a] >= mlo[a] && p[a] <= mhi[a];
+                face = face || std::fabs(p[a] - mlo[a]) < 1e-3 || std::fabs(p[a] - mhi[a]) < 1e-3;
+            }
+            if (!in) continue;
+            ++checked;
+            onFace += face;
+            ASSERT_TRUE(any && k >= k0 && k <= k1) << "ray " << r << " k " << k << " in the march box, span [" << k0
+                                                   << ", " << k1 << "]";
+        }
+    }
+    EXPECT_GT(checked, 10000u);
+    EXPECT_GT(onFace, 100u) << "the rays aimed at faces reach them";
 }
 
 TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)

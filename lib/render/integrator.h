@@ -37,6 +37,32 @@ inline bool clipRay(const Vec3d& o, const Vec3d& d, const BBoxd& box, double& t0
     return t1 >= t0;
 }
 
+/// The lattice span of the ray o + t d (index space), step dt: ka, the first lattice index in
+/// `indexBox` (the lattice's anchor), and [k0, k1] to march; false when there is none. Without
+/// `marchBox`, [k0, k1] is the index box's [ka, kb]. With it, the span is cut to the march box,
+/// widened by the lattice's largest drift from the double ray ((kb - ka + 1) 2^-25 voxel,
+/// render/lattice.h) and by a step at each end, so that it keeps every k in [ka, kb] whose
+/// lattice point lies in the march box: skipping drops only points outside it.
+inline bool raySpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, const BBoxd* marchBox,
+                    int64_t& ka, int64_t& k0, int64_t& k1)
+{
+    double t0, t1;
+    if (!clipRay(o, d, indexBox, t0, t1)) return false;
+    ka = int64_t(std::ceil(t0 / dt));
+    k0 = ka;
+    k1 = int64_t(std::floor(t1 / dt));
+    if (k1 < k0) return false;
+    if (marchBox) {
+        const double drift = double(k1 - ka + 2) / RayLattice::kOne + 1e-6; // twice the bound, and double rounding
+        const BBoxd wide(marchBox->min() - Vec3d(drift), marchBox->max() + Vec3d(drift));
+        double s0, s1;
+        if (!clipRay(o, d, wide, s0, s1)) return false;
+        k0 = std::max(k0, int64_t(std::ceil(s0 / dt)) - 1);
+        k1 = std::min(k1, int64_t(std::floor(s1 / dt)) + 1);
+    }
+    return k1 >= k0;
+}
+
 struct TileStats {
     uint64_t samples = 0, shaded = 0, jumps = 0;
 };
@@ -75,18 +101,9 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                 const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
                 const Vec3d oi = xf.worldToIndex(ow);
                 const Vec3d di = xf.worldToIndex(ow + dw) - oi;
-                // clip to the index box (slabs): the lattice's anchor; with skipping, to the march box too
-                double t0, t1;
-                if (!clipRay(oi, di, box, t0, t1)) continue;
-                const int64_t ka = int64_t(std::ceil(t0 / dt));
-                int64_t k0 = ka, k1 = int64_t(std::floor(t1 / dt));
-                if (Skip) {
-                    double s0, s1;
-                    if (!clipRay(oi, di, marchBox, s0, s1)) continue;
-                    k0 = std::max(k0, int64_t(std::ceil(s0 / dt)));
-                    k1 = std::min(k1, int64_t(std::floor(s1 / dt)));
-                }
-                if (k1 < k0) continue;
+                // clip to the index box (the lattice's anchor); with skipping, to the march box too
+                int64_t ka, k0, k1;
+                if (!raySpan(oi, di, dt, box, Skip ? &marchBox : nullptr, ka, k0, k1)) continue;
                 const RayLattice lattice(oi, di, dt, ka);
                 shade.beginRay(ow, dw);
                 float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
