@@ -12,7 +12,9 @@
 #include "render/traversal.h"
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 #include <utility>
@@ -187,6 +189,50 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
         EXPECT_GT(visited, 0u);
         // the walk crosses empty nodes in jumps: far fewer jumps than lattice points
         EXPECT_LT(probes * 20, samples) << "jumps " << probes << " of " << samples << " samples";
+    }
+}
+
+TEST(LeafMap, AnEmptySlotsRadiusIsTheLargestEmptyCubeAroundIt)
+{
+    // against a brute-force search over the leaves, on the clustered masks: the cube of radius r
+    // holds no leaf, and (below the cap) the cube of radius r + 1 holds one
+    for (uint32_t seed : {7u, 8u}) {
+        const auto mask = clusteredMask(seed);
+        const render::LeafMap map(*mask, render::DensityBricks());
+        ASSERT_FALSE(map.empty());
+        std::vector<Coord> leaves; // in leaf units
+        CoordBBox box;             // theirs: the map's slots
+        for (auto it = mask->cbeginLeaf(); it; ++it) {
+            leaves.push_back(it->origin() >> 3);
+            box.expand(leaves.back());
+        }
+        auto chebyshev = [&](const Coord& L) {
+            int best = std::numeric_limits<int>::max();
+            for (const Coord& q : leaves)
+                best = std::min(best, std::max({std::abs(q[0] - L[0]), std::abs(q[1] - L[1]), std::abs(q[2] - L[2])}));
+            return best;
+        };
+        std::mt19937 rng(seed);
+        std::uniform_int_distribution<int> pos(-200, 200);
+        int withRadius = 0, capped = 0;
+        for (int n = 0; n < 3000; ++n) {
+            const Coord ijk(pos(rng), pos(rng), pos(rng));
+            if (map.slot(ijk) >= 0) {
+                ASSERT_EQ(map.emptyRadius(ijk), 0);
+                continue;
+            }
+            const int r = map.emptyRadius(ijk), d = chebyshev(ijk >> 3);
+            ASSERT_LT(r, d) << "a leaf inside the cube of radius " << r << " around " << ijk;
+            if (!box.isInside(ijk >> 3)) {
+                ASSERT_EQ(r, 0) << "outside the map's box";
+                continue;
+            }
+            if (r < render::LeafMap::kMaxRadius) ASSERT_EQ(r, d - 1) << "the cube around " << ijk << " could be larger";
+            withRadius += r > 0;
+            capped += r == render::LeafMap::kMaxRadius;
+        }
+        EXPECT_GT(withRadius, 100) << "the masks have empty space around their clusters";
+        EXPECT_GT(capped, 0);
     }
 }
 

@@ -52,6 +52,43 @@ LeafMap::LeafMap(const openvdb::MaskTree& occupancy, const DensityBricks& bricks
         mCoarse[(cx * mCoarseDim[1] + cy) * mCoarseDim[2] + cz] = 1;
     }
     mLeaves = std::move(leaves);
+    if (slots <= kMaxRadiusSlots) buildRadii();
+}
+
+void LeafMap::buildRadii()
+{
+    // r for each empty slot: the number of one-slot cube dilations of the leaves' slots it stays
+    // outside (a cube dilation is one slot along x, then y, then z), up to kMaxRadius
+    const size_t n = mSlots.size();
+    std::vector<uint8_t> occ(n), tmp(n);
+    for (size_t i = 0; i < n; ++i) occ[i] = mSlots[i] >= 0;
+    mRadius.assign(n, 0);
+    const size_t stride[3] = {size_t(mDim[1]) * mDim[2], mDim[2], 1};
+    auto dilate = [&](const std::vector<uint8_t>& src, std::vector<uint8_t>& dst, int a) {
+        for (size_t x = 0; x < mDim[0]; ++x)
+            for (size_t y = 0; y < mDim[1]; ++y)
+                for (size_t z = 0; z < mDim[2]; ++z) {
+                    const size_t i = (x * mDim[1] + y) * mDim[2] + z;
+                    const size_t c = a == 0 ? x : a == 1 ? y : z;
+                    uint8_t v = src[i];
+                    if (c > 0) v |= src[i - stride[a]];
+                    if (c + 1 < mDim[a]) v |= src[i + stride[a]];
+                    dst[i] = v;
+                }
+    };
+    for (int r = 1; r <= kMaxRadius; ++r) {
+        dilate(occ, tmp, 0);
+        dilate(tmp, occ, 1);
+        dilate(occ, tmp, 2);
+        occ.swap(tmp);
+        bool any = false;
+        for (size_t i = 0; i < n; ++i)
+            if (!occ[i]) {
+                mRadius[i] = uint8_t(r);
+                any = true;
+            }
+        if (!any) break;
+    }
 }
 
 } // namespace exshade::render

@@ -116,8 +116,16 @@ private:
                 return;
             }
             mLeaf = nullptr;
-            // an empty 32^3 block may lie in a larger missing node (wide, sparse scenes): ask the tree then
-            jumpNode(ijk, mMap->coarseEmpty(ijk) ? std::max(32, treeNodeSide(ijk)) : 8);
+            // the empty cube of slots around this one (its radius r slots), unless r < 2 and the
+            // 32^3 block is empty: that block may lie in a larger missing node (wide, sparse
+            // scenes), so ask the tree then
+            const int r = mMap->emptyRadius(ijk);
+            if (r < 2 && mMap->coarseEmpty(ijk)) {
+                jumpNode(ijk, std::max(32, treeNodeSide(ijk)));
+            } else {
+                const openvdb::Coord lo(((ijk[0] >> 3) - r) * 8, ((ijk[1] >> 3) - r) * 8, ((ijk[2] >> 3) - r) * 8);
+                jumpBox(lo, (2 * r + 1) * 8);
+            }
             return;
         }
         mLeaf = mAcc.probeConstLeaf(ijk);
@@ -138,13 +146,16 @@ private:
 
     /// Moves mK past the last lattice point inside the empty, D-aligned cube holding ijk (the
     /// cell of the point at mK), and mP to the point there.
-    void jumpNode(const openvdb::Coord& ijk, int D)
+    void jumpNode(const openvdb::Coord& ijk, int D) { jumpBox(ijk & ~(D - 1), D); }
+
+    /// The same for the empty cube of side D at lo, which holds the cell of the point at mK.
+    void jumpBox(const openvdb::Coord& lo, int D)
     {
         const openvdb::Vec3d& o = mLat->origin();
         const openvdb::Vec3d& d = mLat->dir();
         double te = INFINITY; // where the ray leaves the empty node
         for (int a = 0; a < 3; ++a) {
-            const double c0 = double(ijk[a] & ~(D - 1));
+            const double c0 = double(lo[a]);
             if (d[a] > 0) te = std::min(te, (c0 + D - o[a]) * mInv[a]);
             else if (d[a] < 0) te = std::min(te, (c0 - o[a]) * mInv[a]);
         }
@@ -154,7 +165,6 @@ private:
         int64_t kk = int64_t(q); // floor, inline
         if (double(kk) > q) --kk;
         kk = std::clamp(kk, mK, std::max(mK, mK1));
-        const openvdb::Coord lo = ijk & ~(D - 1);
         while (kk > mK) {
             RayLattice::Fixed P[3];
             mLat->at(kk, P);
