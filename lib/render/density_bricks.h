@@ -91,6 +91,15 @@ public:
         return sampleCell(b, origin, ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]), out);
     }
     /// The same, for the sample in cell ijk at fractions (u, v, w).
+    /// The sample in cell ijk at fractions (u, v, w), the cell known to lie in block b's leaf
+    /// (as every point the lattice walk returns lies in its current leaf): no range check.
+    EXSHADE_ALWAYS_INLINE static float sampleInLeaf(const float* b, const openvdb::Coord& ijk, float u, float v, float w)
+    {
+        const float* d = b + ((ijk[0] & 7) * kSide + (ijk[1] & 7)) * kSide + (ijk[2] & 7);
+        const float c[8] = {d[kCorner[0]], d[kCorner[1]], d[kCorner[2]], d[kCorner[3]],
+                            d[kCorner[4]], d[kCorner[5]], d[kCorner[6]], d[kCorner[7]]};
+        return blendCell(c, u, v, w); // Trilinear's blend
+    }
     EXSHADE_ALWAYS_INLINE static bool sampleCell(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float u, float v,
                            float w, float& out)
     {

@@ -84,6 +84,9 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
         return;
     }
     const math::Transform& xf = density.transform();
+    const bool linear = xf.isLinear();
+    const Vec3d i0 = xf.worldToIndex(Vec3d(0.0)), ix = xf.worldToIndex(Vec3d(1, 0, 0)) - i0,
+                iy = xf.worldToIndex(Vec3d(0, 1, 0)) - i0, iz = xf.worldToIndex(Vec3d(0, 0, 1)) - i0;
     const double termination = f.options.termination;
     const int W = camera.width(), H = camera.height();
     const size_t plane = size_t(W) * H * 3;
@@ -99,8 +102,9 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
             for (int px = x0; px < std::min(W, x0 + tile); ++px) {
                 const Ray ray = camera.ray(px + 0.5, py + 0.5);
                 const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
-                const Vec3d oi = xf.worldToIndex(ow);
-                const Vec3d di = xf.worldToIndex(ow + dw) - oi;
+                // a linear map (every map but a frustum) is applied as its matrix: no virtual calls
+                const Vec3d oi = linear ? i0 + ow[0] * ix + ow[1] * iy + ow[2] * iz : xf.worldToIndex(ow);
+                const Vec3d di = linear ? dw[0] * ix + dw[1] * iy + dw[2] * iz : xf.worldToIndex(ow + dw) - oi;
                 // clip to the index box (the lattice's anchor); with skipping, to the march box too
                 int64_t ka, k0, k1;
                 if (!raySpan(oi, di, dt, box, Skip ? &marchBox : nullptr, ka, k0, k1)) continue;
@@ -126,8 +130,9 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                     // with skipping, the walk's leaf has the sample's density block (bricks)
                     float v;
                     const float* brick = Skip ? walk.brick() : nullptr;
-                    if (!brick || !DensityBricks::sampleCell(brick, walk.leafOrigin(), p.cell, p.u, p.v, p.w, v))
-                        v = dens(p.cell, p.u, p.v, p.w);
+                    // (the walk returns only points in its leaf: the brick holds the cell)
+                    if (brick) v = DensityBricks::sampleInLeaf(brick, p.cell, p.u, p.v, p.w);
+                    else v = dens(p.cell, p.u, p.v, p.w);
                     ++ts.samples;
                     const auto c = table(v);
                     if (c[3] <= 0.0f) continue;
