@@ -10,9 +10,10 @@
 // to the last lattice point inside that node in one step (estimated in double, then checked on
 // the lattice itself, so no point outside the node is ever skipped). The tree must hold no
 // active tiles (buildOccupancy guarantees it). With a LeafMap of the same tree (and bricks),
-// entering a leaf reads the map instead of the tree, and a missing leaf is jumped as its 8^3
-// node, or as its 32^3 block when the map's coarse level has no leaf there: the same samples,
-// fewer instructions. One walker per thread (it owns an accessor); begin() starts a ray.
+// entering a leaf reads the map instead of the tree, and a missing leaf is jumped as the largest
+// cube of empty leaf slots around it (LeafMap::emptyRadius), or as its 32^3 block (or the tree's
+// larger missing node) when that cube is small and the map's coarse level has no leaf there: the
+// same samples, fewer instructions. One walker per thread (it owns an accessor); begin() starts a ray.
 #pragma once
 #include "render/density_bricks.h"
 #include "render/lattice.h"
