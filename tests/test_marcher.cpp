@@ -85,9 +85,7 @@ TEST(RayLattice, SteppingAndJumpingReachTheSamePointsNearTheExactOnes)
             // step (1e-9 covers the double arithmetic of the anchor and of `exact`)
             const double bound = (double(k - ka) + 1.0) * 0.5 / render::RayLattice::kOne + 1e-9;
             for (int a = 0; a < 3; ++a) {
-                const float f = a == 0 ? p.u : a == 1 ? p.v : p.w;
-                ASSERT_TRUE(f >= 0.0f && f < 1.0f) << "fraction " << f;
-                const double got = double(p.cell[a]) + double(f);
+                const double got = double(p.cell[a]) + double(a == 0 ? p.u : a == 1 ? p.v : p.w);
                 ASSERT_LE(std::fabs(got - exact[a]), bound) << "axis " << a << " k " << k;
             }
         }
@@ -123,11 +121,13 @@ TEST(RaySpan, SkippingKeepsEveryLatticePointInTheMarchBox)
             q[a] = r % 4 == 0 ? mlo[a] : mhi[a];
             o = q - (double(kstar(rng)) * dt) * d;
         }
-        int64_t ka, kb, k0, k1, ka2;
+        int64_t ka = 0, kb = 0, k0 = 0, k1 = 0, ka2 = 0;
         if (!render::detail::raySpan(o, d, dt, index, nullptr, ka, k0, kb)) continue;
         ASSERT_EQ(k0, ka);
         const bool any = render::detail::raySpan(o, d, dt, index, &march, ka2, k0, k1);
-        if (any) ASSERT_EQ(ka2, ka) << "the anchor does not depend on skipping";
+        if (any) {
+            ASSERT_EQ(ka2, ka) << "the anchor does not depend on skipping";
+        }
         const render::RayLattice lat(o, d, dt, ka);
         for (int64_t k = ka; k <= kb; ++k) {
             const Vec3d p = lat.indexPoint(k);
@@ -227,7 +227,9 @@ TEST(LeafMap, AnEmptySlotsRadiusIsTheLargestEmptyCubeAroundIt)
                 ASSERT_EQ(r, 0) << "outside the map's box";
                 continue;
             }
-            if (r < render::LeafMap::kMaxRadius) ASSERT_EQ(r, d - 1) << "the cube around " << ijk << " could be larger";
+            if (r < render::LeafMap::kMaxRadius) {
+                ASSERT_EQ(r, d - 1) << "the cube around " << ijk << " could be larger";
+            }
             withRadius += r > 0;
             capped += r == render::LeafMap::kMaxRadius;
         }

@@ -88,9 +88,10 @@ public:
     static bool sample(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float x, float y, float z,
                        float& out)
     {
-        return sampleCell(b, origin, ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]), out);
+        if (offset(origin, ijk) < 0) return false;
+        out = sampleInLeaf(b, ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]));
+        return true;
     }
-    /// The same, for the sample in cell ijk at fractions (u, v, w).
     /// The sample in cell ijk at fractions (u, v, w), the cell known to lie in block b's leaf
     /// (as every point the lattice walk returns lies in its current leaf): no range check.
     EXSHADE_ALWAYS_INLINE static float sampleInLeaf(const float* b, const openvdb::Coord& ijk, float u, float v, float w)
@@ -99,17 +100,6 @@ public:
         const float c[8] = {d[kCorner[0]], d[kCorner[1]], d[kCorner[2]], d[kCorner[3]],
                             d[kCorner[4]], d[kCorner[5]], d[kCorner[6]], d[kCorner[7]]};
         return blendCell(c, u, v, w); // Trilinear's blend
-    }
-    EXSHADE_ALWAYS_INLINE static bool sampleCell(const float* b, const openvdb::Coord& origin, const openvdb::Coord& ijk, float u, float v,
-                           float w, float& out)
-    {
-        const int o = offset(origin, ijk);
-        if (o < 0) return false;
-        const float* d = b + o;
-        const float c[8] = {d[kCorner[0]], d[kCorner[1]], d[kCorner[2]], d[kCorner[3]],
-                            d[kCorner[4]], d[kCorner[5]], d[kCorner[6]], d[kCorner[7]]};
-        out = blendCell(c, u, v, w); // Trilinear's blend
-        return true;
     }
 
 private:

@@ -49,7 +49,6 @@ public:
     const openvdb::Vec3d& origin() const { return mO; }
     const openvdb::Vec3d& dir() const { return mD; }
     double dt() const { return mDt; }
-    int64_t anchor() const { return mKa; }
     const Fixed* stepFixed() const { return mS; }
 
     /// P(k), exactly.

@@ -13,11 +13,6 @@
 namespace exshade::render {
 
 /// floor() to int without a libm call (valid for |x| < 2^31).
-inline int fastFloor(double x)
-{
-    const int i = int(x);
-    return i - (double(i) > x);
-}
 inline int fastFloor(float x)
 {
     const int i = int(x);
