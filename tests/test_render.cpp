@@ -230,6 +230,39 @@ TEST(Shading, ScaleTermsVanishOnAPlaneButTheBaseCoatDoesNot)
     }
 }
 
+TEST(Shading, TheTermsFromDotProductsAreEquationFoursTerms)
+{
+    // exaggeratedTerms computes n_i.l_{i+1} as d_i - e_i d_{i+1} and |l_{i+1}| as sqrt(1 - d_{i+1}^2);
+    // held here to scaleTerm and baseTerm, which project the light as eq. 4 writes it, for unit and
+    // zero normals, both light projections, 1 to 8 levels
+    std::mt19937 rng(11);
+    std::normal_distribution<float> g;
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (const bool unit : {false, true})
+        for (int trial = 0; trial < 4000; ++trial) {
+            shading::Params p;
+            p.levels = 1 + trial % shading::kMaxLevels;
+            p.normalizeLight = unit;
+            p.exaggeration = 0.5f + 20.0f * u(rng);
+            p.baseExaggeration = 0.5f + 2.0f * u(rng);
+            const glm::vec3 l = glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+            glm::vec3 n[shading::kMaxLevels];
+            for (int i = 0; i < p.levels; ++i) {
+                const float r = u(rng);
+                n[i] = r < 0.1f ? glm::vec3(0.0f) : r < 0.2f ? l : glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+            }
+            float c[shading::kMaxLevels];
+            shading::exaggeratedTerms(n, l, p, c, p.levels);
+            for (int i = 0; i + 1 < p.levels; ++i) {
+                const glm::vec3 li1 = l - n[i + 1] * glm::dot(n[i + 1], l);
+                if (unit && std::fabs(glm::length(li1) - 1e-3f) < 1e-4f) continue; // at the cut-off, either side
+                ASSERT_NEAR(c[i], shading::scaleTerm(n[i], n[i + 1], l, p.exaggeration, unit), 2e-5f * p.exaggeration)
+                    << "level " << i << " of " << p.levels << (unit ? ", unit light" : "");
+            }
+            ASSERT_NEAR(c[p.levels - 1], shading::baseTerm(n[p.levels - 1], l, p), 1e-6f);
+        }
+}
+
 TEST(Shading, DegenerateInputsGiveFiniteShades)
 {
     shading::Params p;

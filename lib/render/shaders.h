@@ -22,7 +22,7 @@ namespace exshade::render::detail {
 
 using namespace openvdb;
 
-inline glm::vec3 shadingNormal(const Vec3s& g)
+EXSHADE_ALWAYS_INLINE glm::vec3 shadingNormal(const Vec3s& g) // per shaded sample and level: inlined
 {
     const float len2 = g.lengthSqr();
     if (!(len2 > 1e-12f)) return glm::vec3(0.0f);

@@ -14,9 +14,11 @@
 // any weights wherever the clamp does not act (everywhere with normalizeSum; docs/LOOK.md).
 // Header-only and branch-light: it runs per sample in the renderer's inner loop.
 #pragma once
+#include "common/inline.h"
 #include <glm/glm.hpp>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -90,13 +92,27 @@ inline float baseTerm(const glm::vec3& nb, const glm::vec3& l, const Params& p)
 
 /// The terms of exaggerated shading: c[i] = scale term i (i < levels - 1), c[levels - 1] = base coat.
 /// `levels` (default p.levels) lets a caller with a compile-time count have the loop unrolled.
-inline void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c, int levels)
+/// The same values as scaleTerm and baseTerm (up to rounding), from the dot products
+/// d_i = n_i.l and e_i = n_i.n_{i+1} alone: n_i.l_{i+1} = d_i - e_i d_{i+1}, and for the unit
+/// light and a unit or zero n_{i+1}, |l_{i+1}|^2 = 1 - d_{i+1}^2. It runs per shaded sample, so it
+/// is inlined into the shader's loop.
+EXSHADE_ALWAYS_INLINE void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c, int levels)
 {
     // read once: c may alias p as far as the compiler knows, which would reload them per term
-    const float a = p.exaggeration;
+    const float a = p.exaggeration, ab = p.baseExaggeration;
     const bool normalizeLight = p.normalizeLight;
-    for (int i = 0; i + 1 < levels; ++i) c[i] = scaleTerm(n[i], n[i + 1], l, a, normalizeLight);
-    c[levels - 1] = baseTerm(n[levels - 1], l, p);
+    float d[kMaxLevels];
+    for (int i = 0; i < levels; ++i) d[i] = n[i].x * l.x + n[i].y * l.y + n[i].z * l.z;
+    for (int i = 0; i + 1 < levels; ++i) {
+        const float e = n[i].x * n[i + 1].x + n[i].y * n[i + 1].y + n[i].z * n[i + 1].z;
+        float x = d[i] - e * d[i + 1];
+        if (normalizeLight) { // |l_{i+1}| > 1e-3, else l_{i+1} is taken as zero (scaleTerm)
+            const float len2 = 1.0f - d[i + 1] * d[i + 1];
+            x = len2 > 1e-6f ? x / std::sqrt(len2) : 0.0f;
+        }
+        c[i] = clamp1(a * x);
+    }
+    c[levels - 1] = clamp1(ab * d[levels - 1]);
 }
 inline void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c)
 {
