@@ -20,3 +20,15 @@ mkdir -p docs/bench
   build/bin/exshade-prep /usr/share/mricron/templates/ch2bet.nii.gz -o out/ch2bet.vdb --quiet
   build/tests/bench_skipping out/ch2bet.vdb out/bench/sparse512.stack.vdb out/bench/unc.stack.vdb
 } | tee docs/bench/skipping.md
+# NanoVDB trial (issue 9): the same marcher with its samples fetched from NanoVDB grids
+{
+  echo "# NanoVDB trial: the same marcher, three fetches"
+  echo
+  echo "Commands: \`build/tests/bench_nanovdb out/bench/ch2bet.vdb out/bench/vtk-ramp.json vtk 9\` and"
+  echo "\`build/tests/bench_nanovdb out/bench/ch2bet.vdb mri-brain default 9\` (out/bench/ch2bet.vdb and"
+  echo "vtk-ramp.json are written by bench_peers.py). tests/bench/bench_nanovdb.cpp says what each row does."
+  echo
+  build/tests/bench_nanovdb out/bench/ch2bet.vdb out/bench/vtk-ramp.json vtk 9
+  echo
+  build/tests/bench_nanovdb out/bench/ch2bet.vdb mri-brain default 9
+} | tee docs/bench/nanovdb.md

@@ -123,8 +123,14 @@ struct ShadeExaggerated {
     float operator()(const LatticePoint& p, double t, const SampleSite& site, glm::vec3& n0, float* terms)
     {
         Vec3s g[L];
-        glm::vec3 n[L];
         packed.levels<L>(p.cell, p.u, p.v, p.w, g, site.brick, site.origin);
+        return fromGradients(g, t, n0, terms);
+    }
+    /// The shade of a sample at distance t whose L blended gradients are g (the part of
+    /// operator() after the normal pack's blend; a benchmark feeds it gradients blended otherwise).
+    EXSHADE_ALWAYS_INLINE float fromGradients(const Vec3s* g, double t, glm::vec3& n0, float* terms) const
+    {
+        glm::vec3 n[L];
         for (int i = 0; i < L; ++i) n[i] = shadingNormal(g[i]);
         n0 = n[0];
         shading::exaggeratedTerms(n, light, params, terms, L);
