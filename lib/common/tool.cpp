@@ -41,8 +41,11 @@ void preferHugePages(char** argv)
         if (!std::getline(mode, line) || line.find("[madvise]") == std::string::npos) return;
     } // closed before the exec
     // and keep freed memory (scratch buffers of the reads) for reuse rather than trim it and
-    // fault it in again, 2 MB at a time
-    const std::string ours = "glibc.malloc.hugetlb=1:glibc.malloc.trim_threshold=4294967295:glibc.malloc.mmap_threshold=33554432";
+    // fault it in again, 2 MB at a time; grow each heap 64 MB at a time (top_pad), not by the
+    // request, so that hundreds of MB of small tree nodes take a few brk and mprotect calls, not
+    // thousands, and come in whole huge pages (docs/BENCHMARKS.md: the load 0.19 -> 0.14 s)
+    const std::string ours = "glibc.malloc.hugetlb=1:glibc.malloc.trim_threshold=4294967295:glibc.malloc.mmap_threshold=33554432"
+                             ":glibc.malloc.top_pad=67108864";
     const std::string value = current.empty() ? ours : current + ":" + ours;
     if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0 || ::setenv("EXSHADE_REEXECUTED", "1", 1) != 0) return;
     ::execv("/proc/self/exe", argv);

@@ -1,5 +1,6 @@
 #include "render/normal_pack.h"
 #include "render/block.h"
+#include <algorithm>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include "common/error.h"
@@ -24,10 +25,12 @@ NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count,
     std::vector<size_t> start(leaves.leafCount() + 1, 0);
     for (size_t i = 0; i < leaves.leafCount(); ++i) start[i + 1] = start[i] + leaves.leaf(i).onVoxelCount();
     pack.voxels = start.back();
-    // every record is written below; 2 more Vec3s of padding, zeroed, so that a reader may load a
-    // record in whole 4-float vectors (PackedTrilinear) without reading past the array's end
-    pack.records.reset(new Vec3s[pack.voxels * size_t(count) + 2]);
-    pack.records[pack.voxels * size_t(count)] = pack.records[pack.voxels * size_t(count) + 1] = Vec3s(0.0f);
+    // every record is written below; then the zero record (number `voxels`, what a voxel without
+    // a record reads) and 2 more Vec3s of padding, zeroed, so that a reader may load a record in
+    // whole 4-float vectors (PackedTrilinear) without reading past the array's end
+    pack.records.reset(new Vec3s[(pack.voxels + 1) * size_t(count) + 2]);
+    std::fill(pack.records.get() + pack.voxels * size_t(count), pack.records.get() + (pack.voxels + 1) * size_t(count) + 2,
+              Vec3s(0.0f));
     leaves.foreach([&](Int32Tree::LeafNodeType& leaf, size_t li) {
         const Vec3s* src[8] = {};
         std::vector<Vec3SGrid::ConstAccessor> accs;

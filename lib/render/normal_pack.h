@@ -23,7 +23,9 @@ namespace exshade::render {
 
 struct NormalPack {
     openvdb::Int32Grid::Ptr index;
-    std::unique_ptr<openvdb::Vec3s[]> records; ///< `levels` records per indexed voxel
+    /// `levels` records per indexed voxel, then the zero record (number `voxels`: `levels` zero
+    /// Vec3s) and 2 zero Vec3s of padding
+    std::unique_ptr<openvdb::Vec3s[]> records;
     size_t voxels = 0;                         ///< indexed voxels
     int levels = 0;
     int firstLevel = 0; ///< the stack level of each record's first entry (the rest follow in order)
@@ -65,26 +67,29 @@ public:
         static_assert(L >= 1 && L <= 8, "1 to 8 levels");
         // L <= mPack.levels (the callers check): a record's last vector then ends at most 3
         // floats past it, inside the next record or the array's padding
-        if (ijk != mCell) { // consecutive samples in one cell reuse its 8 indices
+        if (ijk != mCell) { // consecutive samples in one cell reuse its 8 records
+            int32_t idx[8];
             const int off = brick >= 0 && size_t(brick) < mPack.bricks ? DensityBricks::offset(origin, ijk) : -1;
             if (off >= 0) { // in the brick's leaf: its block holds the 8 indices
                 const int32_t* b = mPack.brickIndices.get() + size_t(brick) * DensityBricks::kSize + off;
-                for (int k = 0; k < 8; ++k) mIdx[k] = b[DensityBricks::kCorner[k]];
+                for (int k = 0; k < 8; ++k) idx[k] = b[DensityBricks::kCorner[k]];
             } else {
-                fetchCell(mAcc, ijk, mIdx);
+                fetchCell(mAcc, ijk, idx);
             }
+            // a corner without a record reads the zero record: no branch per corner and sample
+            const size_t stride = size_t(mPack.levels);
+            for (int k = 0; k < 8; ++k)
+                mRec[k] = &mPack.records[(idx[k] < 0 ? mPack.voxels : size_t(idx[k])) * stride][0];
             mCell = ijk;
         }
         const float wx[2] = {1.0f - u, u}, wy[2] = {1.0f - v, v}, wz[2] = {1.0f - w, w};
-        const size_t stride = size_t(mPack.levels);
         // the record's 3L floats as whole 4-float vectors (the array is padded for the last one's
         // tail); each lane takes the same multiplies and adds, in the same order, as a scalar loop
         constexpr int NV = (3 * L + 3) / 4;
         F4 acc[NV] = {};
         for (int k = 0; k < 8; ++k) {
-            if (mIdx[k] < 0) continue;
             const float wt = wx[(k >> 2) & 1] * wy[(k >> 1) & 1] * wz[k & 1];
-            const float* r = &mPack.records[size_t(mIdx[k]) * stride][0];
+            const float* r = mRec[k];
             for (int j = 0; j < NV; ++j) {
                 F4 rv;
                 std::memcpy(&rv, r + 4 * j, sizeof rv);
@@ -100,7 +105,7 @@ private:
     const NormalPack& mPack;
     openvdb::tree::ValueAccessor<const openvdb::Int32Tree> mAcc;
     openvdb::Coord mCell{INT32_MIN, INT32_MIN, INT32_MIN};
-    int32_t mIdx[8];
+    const float* mRec[8]; ///< the current cell's 8 records (the zero record where a corner has none)
 };
 
 } // namespace exshade::render
