@@ -32,7 +32,7 @@ echo "|---|---|"
 for phase in startup load build render write wall; do
   echo "| $phase | $(tr ' ' '\n' <<<"${col[$phase]}" | grep . | median) |"
 done
-echo "shared libraries loaded: $(ldd build/bin/exshade-render | wc -l)"
+echo "shared libraries loaded: $(ldd build/libexec/exshade/exshade-render | wc -l) (its launcher, bin/exshade-render: $(ldd build/bin/exshade-render | wc -l))"
 # what linking OpenImageIO alone costs a process (why exshade writes EXR and PNG without it)
 tmp=$(mktemp -d)
 echo 'int main() { return 0; }' >"$tmp/empty.cpp"

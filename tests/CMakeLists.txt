@@ -34,6 +34,8 @@ gtest_discover_tests(test_options DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_dependencies(test_options exshade-prep exshade-render exshade-inspect exshade-scenes)
 exshade_test(test_vdb_check)
 add_dependencies(test_vdb_check exshade-prep exshade-render exshade-inspect)
+exshade_test(test_launch)
+add_dependencies(test_launch exshade-prep exshade-render)
 
 # Benchmarks: their own targets, run by scripts/bench.sh, never by ctest.
 add_executable(bench_accuracy bench/bench_accuracy.cpp)

@@ -139,7 +139,6 @@ Cli parse(int argc, char** argv)
 
 int main(int argc, char** argv)
 {
-    preferHugePages(argv);
     return runTool("exshade-prep", [&] {
         const Cli cli = parse(argc, argv);
         if (!cli.help.empty()) { std::fputs(cli.help.c_str(), stdout); return 0; }

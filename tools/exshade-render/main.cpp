@@ -213,7 +213,6 @@ std::string frameName(const std::string& path, int i)
 
 int main(int argc, char** argv)
 {
-    preferHugePages(argv);
     return runTool("exshade-render", [&] {
         Cli cli = parse(argc, argv);
         if (!cli.help.empty()) { std::fputs(cli.help.c_str(), stdout); return 0; }
