@@ -684,6 +684,74 @@ TEST(Preshade, AVoxelsPairGivesTheExactShadeOfItsNormalsAtAnyFalloff)
     EXPECT_GT(spread, 100.0) << "the scale terms' part was not zero: the falloff had something to fade";
 }
 
+namespace {
+
+/// The batched exaggerated shader (push, run) against its one-sample path (operator()) at the same
+/// points: every lane's shade, normal and terms must be the same bits, for 1 to 4 lanes pending.
+template<int L>
+void expectBatchEqualsOneByOne(const render::Scene& scene, const render::RenderOptions& ro, const glm::vec3& light,
+                               std::mt19937& rng, int trials)
+{
+    shading::Params p = ro.shade;
+    p.levels = L;
+    const render::detail::FrameContext f{scene, ro, p, light};
+    render::detail::ShadeExaggerated<L> one(f), batch(f);
+    std::uniform_int_distribution<int> cell(-2, 17), lanes(1, 4);
+    std::uniform_real_distribution<float> frac(0.0f, 1.0f);
+    const openvdb::Vec3d o(-5, 3, 40), d(0.3, -0.2, -0.9);
+    one.beginRay(o, d);
+    batch.beginRay(o, d);
+    const render::detail::SampleSite site{-1, openvdb::Coord()}; // no brick: the pack's tree
+    for (int trial = 0; trial < trials; ++trial) {
+        const int n = lanes(rng);
+        render::LatticePoint pts[4];
+        double ts[4];
+        for (int j = 0; j < n; ++j) {
+            pts[j].cell = openvdb::Coord(cell(rng), cell(rng), cell(rng)); // inside the sphere's normals and out
+            pts[j].u = frac(rng), pts[j].v = frac(rng), pts[j].w = frac(rng);
+            ts[j] = 40.0 * frac(rng);
+            ASSERT_EQ(batch.push(pts[j], ts[j], site), j);
+        }
+        ASSERT_EQ(batch.pending(), n);
+        float s[4], terms[shading::kMaxLevels][4];
+        glm::vec3 n0[4];
+        batch.run(s, n0, terms);
+        ASSERT_EQ(batch.pending(), 0);
+        for (int j = 0; j < n; ++j) {
+            glm::vec3 m0;
+            float t1[shading::kMaxLevels];
+            const float s1 = one(pts[j], ts[j], site, m0, t1);
+            ASSERT_EQ(s[j], s1) << "lane " << j << " of " << n << ", " << L << " levels";
+            ASSERT_TRUE(n0[j] == m0) << "lane " << j;
+            for (int i = 0; i < L; ++i) ASSERT_EQ(terms[i][j], t1[i]) << "term " << i << ", lane " << j;
+        }
+    }
+}
+
+} // namespace
+
+TEST(Shading, TheBatchedShaderGivesEachLaneTheUnbatchedShadesBits)
+{
+    // the integrator shades exaggerated samples 4 at once (ShadeExaggerated::push, run): its
+    // lanes must compute what the one-sample path does, bit for bit, so batching never changes
+    // an image; with both light projections and a point of interest, 1 to 4 levels
+    const auto s = prepStack(grids::sample(grids::sphere(), {16, 16, 16}), 4);
+    render::RenderOptions ro;
+    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
+    std::mt19937 rng(5);
+    const glm::vec3 light = glm::normalize(glm::vec3(-1, 2, 0.5f));
+    for (const bool unitLight : {false, true})
+        for (const bool focus : {false, true}) {
+            render::RenderOptions o = ro;
+            o.shade.normalizeLight = unitLight;
+            if (focus) o.focus = glm::dvec3(8, 8, 8), o.focusRadius = 5.0;
+            expectBatchEqualsOneByOne<1>(scene, o, light, rng, 300);
+            expectBatchEqualsOneByOne<2>(scene, o, light, rng, 300);
+            expectBatchEqualsOneByOne<3>(scene, o, light, rng, 300);
+            expectBatchEqualsOneByOne<4>(scene, o, light, rng, 300);
+        }
+}
+
 TEST(Preshade, OtherModelsAndTermLayersAreRefused)
 {
     render::RenderOptions o;

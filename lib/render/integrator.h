@@ -93,6 +93,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
 
     Trilinear<FloatGrid> dens(density);
     S shade(f);
+    constexpr int B = S::kBatch;
     const int nterms = Layers ? shade.termCount() : 0;
     LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap());
     float terms[shading::kMaxLevels];
@@ -113,6 +114,26 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                 float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
                 float alb[3] = {0, 0, 0}, lay[shading::kMaxLevels][3] = {};
                 glm::vec3 sNormal(0.0f), n0;
+                // a batched shader's lanes (S::kBatch > 1): each pushed sample's opacity is
+                // composited at once (it never depends on the shade), its colour weights wait in
+                // bw and bwc until the batch is shaded, and are added in sample order, so every
+                // sum is the one the unbatched loop makes
+                float bw[B], bwc[B][3];
+                const auto flush = [&](auto& batched) { // generic: instantiated only where called
+                    float s[B], tb[shading::kMaxLevels][B];
+                    glm::vec3 nb[B];
+                    const int n = batched.pending();
+                    batched.run(s, nb, Layers ? tb : nullptr);
+                    for (int j = 0; j < n; ++j) {
+                        for (int ch = 0; ch < 3; ++ch) C[ch] += bwc[j][ch] * s[j];
+                        if (Layers) {
+                            for (int ch = 0; ch < 3; ++ch) alb[ch] += bwc[j][ch];
+                            for (int i = 0; i < nterms; ++i)
+                                for (int ch = 0; ch < 3; ++ch) lay[i][ch] += bwc[j][ch] * tb[i][j];
+                        }
+                        sNormal += bw[j] * nb[j];
+                    }
+                };
                 if (Skip) walk.begin(lattice, k0, k1);
                 int64_t k = k0 - 1;
                 RayLattice::Fixed P[3];
@@ -138,22 +159,32 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                     if (c[3] <= 0.0f) continue;
                     ++ts.shaded;
                     const SampleSite site{Skip ? walk.brickNumber() : -1, walk.leafOrigin()};
-                    const float s = shade(p, t, site, n0, terms);
                     const float w = (1.0f - A) * c[3];
-                    C[0] += w * c[0] * s;
-                    C[1] += w * c[1] * s;
-                    C[2] += w * c[2] * s;
-                    if (Layers) {
-                        const float wc[3] = {w * c[0], w * c[1], w * c[2]};
-                        for (int ch = 0; ch < 3; ++ch) alb[ch] += wc[ch];
-                        for (int j = 0; j < nterms; ++j)
-                            for (int ch = 0; ch < 3; ++ch) lay[j][ch] += wc[ch] * terms[j];
+                    if constexpr (B > 1) { // the shade later, with the batch's other lanes
+                        const int j = shade.push(p, t, site);
+                        bw[j] = w;
+                        for (int ch = 0; ch < 3; ++ch) bwc[j][ch] = w * c[ch];
+                        if (j + 1 == B) flush(shade);
+                    } else {
+                        const float s = shade(p, t, site, n0, terms);
+                        C[0] += w * c[0] * s;
+                        C[1] += w * c[1] * s;
+                        C[2] += w * c[2] * s;
+                        if (Layers) {
+                            const float wc[3] = {w * c[0], w * c[1], w * c[2]};
+                            for (int ch = 0; ch < 3; ++ch) alb[ch] += wc[ch];
+                            for (int j = 0; j < nterms; ++j)
+                                for (int ch = 0; ch < 3; ++ch) lay[j][ch] += wc[ch] * terms[j];
+                        }
+                        if (S::kNormals) sNormal += w * n0;
                     }
                     A += w;
                     sDepth += w * float(t);
                     wDepth += w;
-                    if (S::kNormals) sNormal += w * n0;
                     if (A >= termination) break;
+                }
+                if constexpr (B > 1) {
+                    if (shade.pending() > 0) flush(shade);
                 }
                 const size_t pi = size_t(py) * W + px;
                 img.rgba[pi * 4 + 0] = C[0];

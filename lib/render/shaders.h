@@ -12,6 +12,7 @@
 #include "render/renderer.h"
 #include "render/sampler.h"
 #include "render/shade_cache.h"
+#include "common/lanes.h"
 #include "shading/shading.h"
 #include <openvdb/openvdb.h>
 #include <algorithm>
@@ -52,6 +53,7 @@ struct FrameContext {
 /// ray, with the normal for the N layer in n0 and, for layers, the terms in `terms`.
 struct ShadeNone {
     static constexpr bool kNormals = false;
+    static constexpr int kBatch = 1;
     explicit ShadeNone(const FrameContext&) {}
     int termCount() const { return 0; }
     void beginRay(const Vec3d&, const Vec3d&) {}
@@ -79,6 +81,7 @@ inline const NormalPack& packHolding(const FrameContext& f, int first, int count
 template<bool Toon>
 struct ShadeOneLevel {
     static constexpr bool kNormals = true;
+    static constexpr int kBatch = 1;
     PackedTrilinear packed;
     shading::Params params;
     glm::vec3 light;
@@ -100,6 +103,7 @@ template<int L>
 struct ShadeExaggerated {
     static_assert(L >= 1 && L <= shading::kMaxLevels, "1 to 8 levels");
     static constexpr bool kNormals = true;
+    static constexpr int kBatch = 4; ///< the integrator shades 4 samples at once (push, run)
     PackedTrilinear packed;
     shading::Params params;
     glm::vec3 light;
@@ -142,6 +146,59 @@ struct ShadeExaggerated {
         for (int i = 0; i + 1 < L; ++i) detail += coef[i] * terms[i];
         return std::clamp(offset + detail + coef[L - 1] * terms[L - 1], params.ambient, 1.0f);
     }
+
+    /// Batched shading, the integrator's path: push() blends a sample's L gradients into the next
+    /// of kBatch lanes (and its focus falloff), run() shades the lanes pushed at once, with
+    /// fromGradients' operations in the same order in 4-float lanes (common/lanes.h: the same
+    /// bits), and empties the batch.
+    int push(const LatticePoint& p, double t, const SampleSite& site)
+    {
+        const int j = mCount++;
+        packed.levels<L>(p.cell, p.u, p.v, p.w, mG[j], site.brick, site.origin);
+        if (focus) mF[j] = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
+        return j;
+    }
+    int pending() const { return mCount; }
+    /// For each lane j < pending(): its shade s[j], its normal n0[j] and, with `terms`, its terms
+    /// terms[i][j].
+    void run(float* s, glm::vec3* n0, float (*terms)[kBatch])
+    {
+        using lanes::F4;
+        using lanes::splat;
+        for (int j = mCount; j < kBatch; ++j) // idle lanes: zero gradients, zero normals, unused
+            for (int i = 0; i < L; ++i) mG[j][i] = Vec3s(0.0f);
+        const F4 tiny = splat(1e-12f), minusOne = splat(-1.0f), zero = splat(0.0f);
+        F4 n[L][3];
+        for (int i = 0; i < L; ++i) { // shadingNormal
+            F4 g[3];
+            for (int a = 0; a < 3; ++a) g[a] = F4{mG[0][i][a], mG[1][i][a], mG[2][i][a], mG[3][i][a]};
+            const F4 len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+            const lanes::I4 some = len2 > tiny;
+            const F4 inv = minusOne / lanes::sqrt(len2);
+            for (int a = 0; a < 3; ++a) n[i][a] = lanes::select(some, g[a] * inv, zero);
+        }
+        F4 c[L];
+        shading::exaggeratedTerms4(n, light, params, c, L);
+        if (focus) {
+            const F4 f{mF[0], mF[1], mF[2], mF[3]};
+            for (int i = 0; i + 1 < L; ++i) c[i] *= f;
+        }
+        F4 detail = zero;
+        for (int i = 0; i + 1 < L; ++i) detail += splat(coef[i]) * c[i];
+        const F4 shade = lanes::clamp(splat(offset) + detail + splat(coef[L - 1]) * c[L - 1], splat(params.ambient), splat(1.0f));
+        for (int j = 0; j < mCount; ++j) {
+            s[j] = shade[j];
+            n0[j] = glm::vec3(n[0][0][j], n[0][1][j], n[0][2][j]);
+            if (terms)
+                for (int i = 0; i < L; ++i) terms[i][j] = c[i][j];
+        }
+        mCount = 0;
+    }
+
+private:
+    Vec3s mG[kBatch][L];
+    float mF[kBatch] = {1.0f, 1.0f, 1.0f, 1.0f};
+    int mCount = 0;
 };
 
 /// One voxel's pre-shading pair {S, D} (render/shade_cache.h) for exaggerated shading of L
@@ -177,6 +234,7 @@ struct VoxelExaggerated {
 template<int L>
 struct ShadePreshaded {
     static constexpr bool kNormals = true;
+    static constexpr int kBatch = 1;
     static constexpr bool kScaleTerms = L > 1; ///< one level has no scale terms for a focus to fade
     const NormalPack& pack;
     VoxelExaggerated<L> voxel;

@@ -15,6 +15,7 @@
 // Header-only and branch-light: it runs per sample in the renderer's inner loop.
 #pragma once
 #include "common/inline.h"
+#include "common/lanes.h"
 #include <glm/glm.hpp>
 #include <algorithm>
 #include <array>
@@ -114,6 +115,31 @@ EXSHADE_ALWAYS_INLINE void exaggeratedTerms(const glm::vec3* n, const glm::vec3&
     }
     c[levels - 1] = clamp1(ab * d[levels - 1]);
 }
+/// exaggeratedTerms for 4 samples at once, one a lane: n[i][a] holds axis a of level i's normals
+/// (unit or zero), c[i] receives term i. The same operations in the same order as
+/// exaggeratedTerms, lane by lane (common/lanes.h), so each lane's terms are the same bits.
+EXSHADE_ALWAYS_INLINE void exaggeratedTerms4(const lanes::F4 (*n)[3], const glm::vec3& l, const Params& p, lanes::F4* c,
+                                             int levels)
+{
+    using lanes::F4;
+    const F4 a = lanes::splat(p.exaggeration), ab = lanes::splat(p.baseExaggeration);
+    const F4 lx = lanes::splat(l.x), ly = lanes::splat(l.y), lz = lanes::splat(l.z);
+    const F4 one = lanes::splat(1.0f), minusOne = lanes::splat(-1.0f);
+    const bool normalizeLight = p.normalizeLight;
+    F4 d[kMaxLevels];
+    for (int i = 0; i < levels; ++i) d[i] = n[i][0] * lx + n[i][1] * ly + n[i][2] * lz;
+    for (int i = 0; i + 1 < levels; ++i) {
+        const F4 e = n[i][0] * n[i + 1][0] + n[i][1] * n[i + 1][1] + n[i][2] * n[i + 1][2];
+        F4 x = d[i] - e * d[i + 1];
+        if (normalizeLight) {
+            const F4 len2 = one - d[i + 1] * d[i + 1];
+            x = lanes::select(len2 > lanes::splat(1e-6f), x / lanes::sqrt(len2), lanes::splat(0.0f));
+        }
+        c[i] = lanes::clamp(a * x, minusOne, one);
+    }
+    c[levels - 1] = lanes::clamp(ab * d[levels - 1], minusOne, one);
+}
+
 inline void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c)
 {
     exaggeratedTerms(n, l, p, c, p.levels);
