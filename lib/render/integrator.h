@@ -6,7 +6,10 @@
 // those LatticeWalk returns (render/traversal.h: exactly the ones in active occupancy cells),
 // without, every one: the occupancy is built so that the points skipped have zero opacity, so
 // the image is the same. Opacity comes from the step-corrected table, colour times the shader's
-// shade; compositing is front to back with early termination at `termination`. The loop is
+// shade; compositing is front to back with early termination at `termination`. A shader with
+// kBatch > 1 shades that many samples of a ray at once (push, then run): the opacity, which never
+// depends on the shade, is composited sample by sample, and the colours are added in sample
+// order when the batch is shaded, so the sums are those of one sample at a time. The loop is
 // templated on the shader, on skipping and on term layers, so it carries no invariant branch.
 // Tiles are independent: the image does not depend on which thread marches which tile.
 #pragma once

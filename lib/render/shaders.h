@@ -3,7 +3,8 @@
 // frame (FrameContext); beginRay() is called per pixel, and operator() returns the shade of a
 // sample at lattice point p (its cell and fractions, render/lattice.h), at distance t along the
 // ray, with the normal for the N layer in n0 and, for term layers, the exaggerated terms in
-// `terms`. Being types, not a switch, they
+// `terms`; a shader with kBatch > 1 (exaggerated) is also fed samples by push() and shades them
+// kBatch at a time by run(), with the bits of operator(). Being types, not a switch, they
 // let the integrator (render/integrator.h) carry no branch on the model in its loop. Shading
 // normals are the negated normalized gradients (density grows inward), in world space.
 #pragma once
