@@ -26,7 +26,9 @@ struct Cli {
     shading::WeightScheme weightScheme = shading::WeightScheme::Sigma;
     std::optional<std::vector<double>> weights;
     std::optional<int> levels;
-    std::array<float, 3> background{1.0f, 1.0f, 1.0f};
+    // middle grey: exaggerated shading lights a shape's rims fully, and over white they would
+    // vanish (the shape would look smaller than its lit picture); black would hide dark shading
+    std::array<float, 3> background{0.18f, 0.18f, 0.18f};
     image::ExrOptions exr;
     int threads = 0, turntable = 0;
     std::optional<double> focusRadius;
@@ -142,7 +144,7 @@ cli::CommandLine commandLine(Cli& c)
     cl.text("-o,--output", "FILE.exr", "the EXR to write: linear, premultiplied (required; for an 8-bit sRGB picture "
                                        "use --preview FILE.png)", c.output);
     cl.text("--preview", "FILE.png", "an sRGB preview over the background", c.preview);
-    cl.option("--background", "R,G,B", "preview background, linear", [&c](const std::string& v) {
+    cl.option("--background", "R,G,B", "preview background, linear (middle grey: white rims and dark shading both show)", [&c](const std::string& v) {
         const auto d = parseDoubleList("--background", v, 3, 0.0, 1.0);
         c.background = {float(d[0]), float(d[1]), float(d[2])};
     }, vec3Text({c.background[0], c.background[1], c.background[2]}));
