@@ -2,9 +2,12 @@
 // tool from ../libexec/exshade/ with the same arguments, and hands it glibc's malloc tunables,
 // appended to the caller's, unless EXSHADE_HUGE_PAGES=0 or the kernel is not in its "madvise"
 // huge-page mode. Checked on a copy of the launcher whose "tool" is a script that prints what it
-// was given.
+// was given. (On a machine whose kernel is not in "madvise" mode the launcher adds no tunables,
+// and the test expects none: there the appending is not exercised.)
 #include "support/testing.h"
 #include <gtest/gtest.h>
+#include <climits>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <sys/stat.h>
@@ -62,9 +65,12 @@ TEST(Launch, AMissingToolIsOneErrorLineNamingIt)
 {
     const std::string dir = tst::tempDir("launch-missing");
     ASSERT_EQ(tst::run("mkdir -p " + dir + "/bin && cp " + tst::bin("exshade-render") + " " + dir + "/bin/"), 0);
+    char real[PATH_MAX];
+    ASSERT_NE(::realpath(dir.c_str(), real), nullptr); // as /proc/self/exe names it (TMPDIR may hold links)
     std::string out;
     EXPECT_EQ(tst::run(dir + "/bin/exshade-render --help", &out), 127);
-    EXPECT_EQ(out, "exshade-render: error: cannot run " + dir + "/bin/../libexec/exshade/exshade-render: No such file or directory\n");
+    EXPECT_EQ(out, "exshade-render: error: cannot run " + std::string(real) +
+                       "/bin/../libexec/exshade/exshade-render: No such file or directory\n");
 }
 
 TEST(Launch, TheRealToolsRunThroughTheirLaunchers)

@@ -1,7 +1,9 @@
 // The renderer's invariants and the shading models' properties.
 #include "common/error.h"
+#include "common/progress.h"
 #include "image/image_io.h"
 #include "image/look.h"
+#include "render/integrator.h"
 #include "render/renderer.h"
 #include "render/shaders.h"
 #include "shading/shading.h"
@@ -750,6 +752,62 @@ TEST(Shading, TheBatchedShaderGivesEachLaneTheUnbatchedShadesBits)
             expectBatchEqualsOneByOne<3>(scene, o, light, rng, 300);
             expectBatchEqualsOneByOne<4>(scene, o, light, rng, 300);
         }
+}
+
+namespace {
+
+/// The exaggerated shader with batching off: the integrator takes its one-sample path.
+template<int L>
+struct OneByOne : render::detail::ShadeExaggerated<L> {
+    static constexpr int kBatch = 1;
+    using render::detail::ShadeExaggerated<L>::ShadeExaggerated;
+};
+
+} // namespace
+
+TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
+{
+    // render() shades exaggerated samples 4 at a time; the integrator run one sample at a time
+    // (the same shader with kBatch = 1) must give the same bits in every layer, with and without
+    // term layers and a point of interest, skipping and not
+    const auto s = prepStack(grids::sample(grids::sphere(), {24, 24, 24}), 4);
+    render::RenderOptions ro;
+    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
+    render::CameraOptions co;
+    co.width = 72, co.height = 56;
+    co.azimuth = 25;
+    const render::Camera cam = render::cameraFor(scene, co);
+    for (const bool layers : {false, true})
+        for (const bool focus : {false, true})
+            for (const bool skip : {true, false}) {
+                render::RenderOptions o = ro;
+                o.termLayers = layers;
+                o.skip = skip;
+                if (focus) o.focus = glm::dvec3(0, 0, 0), o.focusRadius = 4.0;
+                const render::Image batched = render::render(scene, cam, o);
+                render::detail::FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(o.light)))), 0u};
+                f.params.levels = 4;
+                render::Image one;
+                one.width = cam.width(), one.height = cam.height();
+                const size_t n = size_t(one.width) * one.height;
+                one.rgba.assign(n * 4, 0.0f), one.depth.assign(n, 0.0f), one.normal.assign(n * 3, 0.0f);
+                if (layers) one.termCount = 4, one.albedo.assign(n * 3, 0.0f), one.terms.assign(n * 3 * 4, 0.0f);
+                const int tile = 16, tx = (one.width + tile - 1) / tile, ty = (one.height + tile - 1) / tile;
+                render::detail::TileStats ts;
+                Progress bar("test", uint64_t(tx) * ty, false);
+                const tbb::blocked_range<int> all(0, tx * ty);
+                if (skip && layers) render::detail::marchTiles<OneByOne<4>, true, true>(f, cam, all, tx, tile, one, ts, bar);
+                if (skip && !layers) render::detail::marchTiles<OneByOne<4>, true, false>(f, cam, all, tx, tile, one, ts, bar);
+                if (!skip && layers) render::detail::marchTiles<OneByOne<4>, false, true>(f, cam, all, tx, tile, one, ts, bar);
+                if (!skip && !layers) render::detail::marchTiles<OneByOne<4>, false, false>(f, cam, all, tx, tile, one, ts, bar);
+                ASSERT_GT(ts.shaded, 1000u) << "the scene shades too little to test";
+                const std::string what = std::string(layers ? "layers" : "no layers") + (focus ? ", focus" : "") + (skip ? ", skip" : ", no skip");
+                EXPECT_EQ(batched.rgba, one.rgba) << what;
+                EXPECT_EQ(batched.depth, one.depth) << what;
+                EXPECT_EQ(batched.normal, one.normal) << what;
+                EXPECT_EQ(batched.albedo, one.albedo) << what;
+                EXPECT_EQ(batched.terms, one.terms) << what;
+            }
 }
 
 TEST(Preshade, OtherModelsAndTermLayersAreRefused)

@@ -2,7 +2,9 @@
 # A/B of exshade-render binaries on VTK's ground (the camera and ramp of bench_peers.py), one
 # frame per run, the binaries interleaved round by round; prints each binary's median render
 # time (the --verbose "render" phase) and every run. Build the binaries from the commits to
-# compare (copy build/bin/exshade-render aside between builds).
+# compare and copy each build's bin/ and libexec/ aside together (cp -r build/bin build/libexec
+# DIR/): bin/exshade-render is a launcher that runs ../libexec/exshade/exshade-render from its own
+# directory, so a copy of it alone runs whatever tool sits there (or none).
 #   tests/bench/ab_render.sh SHADING ROUNDS BINARY...    (EXSHADE_THREADS: default 2)
 # Needs out/bench/ch2bet.vdb and out/bench/vtk-ramp.json, which bench_peers.py writes.
 set -euo pipefail

@@ -2,7 +2,7 @@
 // sample fetched three ways inside one marcher (the same lattice, the same walk over the
 // occupancy tree, the same transfer table, shading math and compositing), so only the fetch of a
 // sample's density and its four blended gradients differs:
-//   exshade      the density bricks and the normal pack (what exshade-render does);
+//   exshade      the density bricks and the normal pack (exshade-render's fetch);
 //   nano-grids   NanoVDB grids converted from the stack: the density as a NanoGrid<float>, each
 //                level as a NanoGrid<Vec3f>, each read by NanoVDB's trilinear sampler with its
 //                cached stencil (five tree walks per new cell);
@@ -10,7 +10,11 @@
 //                side-car arrays of density and the four levels by that number (one tree walk
 //                per new cell: the design issue 9 names; NanoVDB 32.4, the Debian version, has
 //                no IndexGrid type, so the index is an int32 grid and the channels are arrays).
-// exshade-render's own frame is timed beside them (its harness is the same loop). Frames are
+// The harness shades one sample at a time for all three (ShadeExaggerated's operator(), where
+// exshade-render shades 4 samples of a ray at once), so only the fetches differ. exshade-render's
+// own frame is timed beside them. The memory column counts the channels each fetch reads: for
+// exshade the normal records and the bricks' density and record indices, for NanoVDB the grids'
+// buffers, or the index grid and its side-car arrays. Frames are
 // interleaved, 2 threads (all of this machine's), median of the rounds; the NanoVDB grids are
 // built before the frames (their build time is printed). Each image is compared with exshade's.
 // Usage: bench_nanovdb STACK.vdb TF CAMERA [ROUNDS]

@@ -59,15 +59,19 @@ void setTunables()
 
 int main(int, char** argv)
 {
-    // the tool lies at ../libexec/exshade/NAME from this program's own directory
+    // the tool lies at ../libexec/exshade/NAME from this program's own directory: /proc/self/exe,
+    // or, without /proc (a chroot, a sandbox), the path this program was started by when it has one
     static char path[PATH_MAX + 64];
     const ssize_t n = ::readlink("/proc/self/exe", path, PATH_MAX);
-    if (n <= 0) {
+    if (n > 0 && n < PATH_MAX) {
+        path[n] = '\0';
+    } else if (argv[0] && std::strchr(argv[0], '/') && std::strlen(argv[0]) < PATH_MAX) {
+        std::strcpy(path, argv[0]);
+    } else {
         std::fprintf(stderr, "%s: error: cannot find this program's directory (/proc/self/exe: %s)\n", EXSHADE_TOOL,
-                     std::strerror(errno));
+                     n < 0 ? std::strerror(errno) : "path too long");
         return 127;
     }
-    path[n] = '\0';
     char* slash = std::strrchr(path, '/');
     if (!slash) {
         std::fprintf(stderr, "%s: error: cannot find this program's directory (/proc/self/exe is %s)\n", EXSHADE_TOOL, path);
