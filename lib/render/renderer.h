@@ -49,9 +49,9 @@ struct RenderOptions {
     double focusRadiusFor(const Scene& scene) const;
     bool termLayers = false;                  ///< exaggerated: fill Image::albedo and Image::terms
     /// Exaggerated: shade each voxel once per frame and blend the shades of a sample's
-    /// cell (render/shade_cache.h), instead of shading the blended normals: approximate, and
-    /// faster where rays cross many translucent cells (docs/BENCHMARKS.md charts its error
-    /// against its time). No term layers.
+    /// cell (render/shade_cache.h), instead of shading the blended normals: approximate, faster
+    /// or slower than the exact path by the scene (docs/BENCHMARKS.md charts its error against
+    /// its time). No term layers.
     bool preshade = false;
     bool normalLayer = true;                  ///< pre-shading: fill Image::normal (the exact paths always do)
     void validate() const;

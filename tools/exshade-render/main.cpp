@@ -66,7 +66,7 @@ cli::CommandLine commandLine(Cli& c)
     cl.number("--exaggeration", "A", "soft-toon gain a of the scale terms and of toon shading", sp.exaggeration, 1e-3, 1000);
     cl.number("--level", "I", "lit and toon: shade with normal level I; level 0 is the gradient", r.level, 0, shading::kMaxLevels - 1);
     cl.flag("--preshade", "exaggerated: shade each voxel once per frame and blend the shades (approximate; "
-                          "faster where rays cross many translucent cells: docs/BENCHMARKS.md charts its "
+                          "faster or slower than the exact path by the scene: docs/BENCHMARKS.md charts its "
                           "error and time); no --layers", r.preshade);
     cl.option("--levels", "N", "normal levels used by exaggerated shading",
               [&c](const std::string& v) { c.levels = int(parseInt("--levels", v, 1, shading::kMaxLevels)); },
