@@ -37,10 +37,12 @@ add_dependencies(test_vdb_check exshade-prep exshade-render exshade-inspect)
 exshade_test(test_launch)
 add_dependencies(test_launch exshade-prep exshade-render)
 
-# Benchmarks: their own targets, run by scripts/bench.sh, never by ctest.
+# Benchmarks: their own targets, run by scripts/bench.sh, never by ctest, and not built under the
+# sanitizers (nothing runs them there; they would only lengthen CI's sanitizer build).
+exshade_test(test_accuracy)
+if(NOT EXSHADE_SANITIZE)
 add_executable(bench_accuracy bench/bench_accuracy.cpp)
 target_link_libraries(bench_accuracy PRIVATE exshade_grids exshade_render OpenImageIO::OpenImageIO)
-exshade_test(test_accuracy)
 add_executable(bench_coarse bench/bench_coarse.cpp)
 target_link_libraries(bench_coarse PRIVATE exshade_render)
 add_executable(bench_skipping bench/bench_skipping.cpp)
@@ -53,6 +55,7 @@ add_executable(opacity_grid bench/opacity_grid.cpp)
 target_link_libraries(opacity_grid PRIVATE exshade_render)
 add_executable(bench_gradient bench/bench_gradient.cpp)
 target_link_libraries(bench_gradient PRIVATE exshade_classify exshade_gradient)
+endif()
 
 # every document the sources and docs name is in the repository
 add_test(NAME Docs.EveryNamedDocumentIsInTheRepository COMMAND bash ${PROJECT_SOURCE_DIR}/tests/check_docs.sh)
