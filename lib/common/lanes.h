@@ -34,4 +34,12 @@ EXSHADE_ALWAYS_INLINE F4 select(I4 m, F4 a, F4 b) { return F4((I4(a) & m) | (I4(
 /// std::clamp(x, lo, hi) lane by lane: x < lo ? lo : hi < x ? hi : x (a NaN stays a NaN).
 EXSHADE_ALWAYS_INLINE F4 clamp(F4 x, F4 lo, F4 hi) { return select(x < lo, lo, select(hi < x, hi, x)); }
 
+// The same operations on a plain float, so that one template body (T = float or F4) serves the
+// scalar and the 4-lane paths with the same operations in the same order.
+EXSHADE_ALWAYS_INLINE float splatAs(float x, float) { return x; }
+EXSHADE_ALWAYS_INLINE F4 splatAs(float x, F4) { return splat(x); }
+EXSHADE_ALWAYS_INLINE float sqrt(float x) { return std::sqrt(x); }
+EXSHADE_ALWAYS_INLINE float select(bool m, float a, float b) { return m ? a : b; }
+EXSHADE_ALWAYS_INLINE float clamp(float x, float lo, float hi) { return x < lo ? lo : hi < x ? hi : x; }
+
 } // namespace exshade::lanes

@@ -179,7 +179,7 @@ struct ShadeExaggerated {
             for (int a = 0; a < 3; ++a) n[i][a] = lanes::select(some, g[a] * inv, zero);
         }
         F4 c[L];
-        shading::exaggeratedTerms4(n, light, params, c, L);
+        shading::exaggeratedTermsOf<lanes::F4>(n, light, params, c, L);
         if (focus) {
             const F4 f{mF[0], mF[1], mF[2], mF[3]};
             for (int i = 0; i + 1 < L; ++i) c[i] *= f;

@@ -91,53 +91,43 @@ inline float baseTerm(const glm::vec3& nb, const glm::vec3& l, const Params& p)
     return clamp1(p.baseExaggeration * glm::dot(nb, l));
 }
 
-/// The terms of exaggerated shading: c[i] = scale term i (i < levels - 1), c[levels - 1] = base coat.
-/// `levels` (default p.levels) lets a caller with a compile-time count have the loop unrolled.
-/// The same values as scaleTerm and baseTerm (up to rounding), from the dot products
-/// d_i = n_i.l and e_i = n_i.n_{i+1} alone: n_i.l_{i+1} = d_i - e_i d_{i+1}, and for the unit
-/// light and a unit or zero n_{i+1}, |l_{i+1}|^2 = 1 - d_{i+1}^2. It runs per shaded sample, so it
-/// is inlined into the shader's loop.
-EXSHADE_ALWAYS_INLINE void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c, int levels)
+/// The terms of exaggerated shading from normals given by axis, n[i][a] axis a of level i's normal
+/// (unit or zero), for T = float (one sample) or lanes::F4 (4 samples, one a lane: one body, so
+/// each lane computes the one-sample bits): c[i] = scale term i (i < levels - 1), c[levels - 1] =
+/// the base coat. The same values as scaleTerm and baseTerm (up to rounding), from the dot
+/// products d_i = n_i.l and e_i = n_i.n_{i+1} alone: n_i.l_{i+1} = d_i - e_i d_{i+1}, and for the
+/// unit light and a unit or zero n_{i+1}, |l_{i+1}|^2 = 1 - d_{i+1}^2. It runs per shaded sample,
+/// so it is inlined into the shader's loop.
+template<class T>
+EXSHADE_ALWAYS_INLINE void exaggeratedTermsOf(const T (*n)[3], const glm::vec3& l, const Params& p, T* c, int levels)
 {
+    using lanes::splatAs;
     // read once: c may alias p as far as the compiler knows, which would reload them per term
-    const float a = p.exaggeration, ab = p.baseExaggeration;
+    const T a = splatAs(p.exaggeration, T()), ab = splatAs(p.baseExaggeration, T());
+    const T lx = splatAs(l.x, T()), ly = splatAs(l.y, T()), lz = splatAs(l.z, T());
+    const T one = splatAs(1.0f, T()), minusOne = splatAs(-1.0f, T());
     const bool normalizeLight = p.normalizeLight;
-    float d[kMaxLevels];
-    for (int i = 0; i < levels; ++i) d[i] = n[i].x * l.x + n[i].y * l.y + n[i].z * l.z;
-    for (int i = 0; i + 1 < levels; ++i) {
-        const float e = n[i].x * n[i + 1].x + n[i].y * n[i + 1].y + n[i].z * n[i + 1].z;
-        float x = d[i] - e * d[i + 1];
-        if (normalizeLight) { // |l_{i+1}| > 1e-3, else l_{i+1} is taken as zero (scaleTerm)
-            const float len2 = 1.0f - d[i + 1] * d[i + 1];
-            x = len2 > 1e-6f ? x / std::sqrt(len2) : 0.0f;
-        }
-        c[i] = clamp1(a * x);
-    }
-    c[levels - 1] = clamp1(ab * d[levels - 1]);
-}
-/// exaggeratedTerms for 4 samples at once, one a lane: n[i][a] holds axis a of level i's normals
-/// (unit or zero), c[i] receives term i. The same operations in the same order as
-/// exaggeratedTerms, lane by lane (common/lanes.h), so each lane's terms are the same bits.
-EXSHADE_ALWAYS_INLINE void exaggeratedTerms4(const lanes::F4 (*n)[3], const glm::vec3& l, const Params& p, lanes::F4* c,
-                                             int levels)
-{
-    using lanes::F4;
-    const F4 a = lanes::splat(p.exaggeration), ab = lanes::splat(p.baseExaggeration);
-    const F4 lx = lanes::splat(l.x), ly = lanes::splat(l.y), lz = lanes::splat(l.z);
-    const F4 one = lanes::splat(1.0f), minusOne = lanes::splat(-1.0f);
-    const bool normalizeLight = p.normalizeLight;
-    F4 d[kMaxLevels];
+    T d[kMaxLevels];
     for (int i = 0; i < levels; ++i) d[i] = n[i][0] * lx + n[i][1] * ly + n[i][2] * lz;
     for (int i = 0; i + 1 < levels; ++i) {
-        const F4 e = n[i][0] * n[i + 1][0] + n[i][1] * n[i + 1][1] + n[i][2] * n[i + 1][2];
-        F4 x = d[i] - e * d[i + 1];
-        if (normalizeLight) {
-            const F4 len2 = one - d[i + 1] * d[i + 1];
-            x = lanes::select(len2 > lanes::splat(1e-6f), x / lanes::sqrt(len2), lanes::splat(0.0f));
+        const T e = n[i][0] * n[i + 1][0] + n[i][1] * n[i + 1][1] + n[i][2] * n[i + 1][2];
+        T x = d[i] - e * d[i + 1];
+        if (normalizeLight) { // |l_{i+1}| > 1e-3, else l_{i+1} is taken as zero (scaleTerm)
+            const T len2 = one - d[i + 1] * d[i + 1];
+            x = lanes::select(len2 > splatAs(1e-6f, T()), x / lanes::sqrt(len2), splatAs(0.0f, T()));
         }
         c[i] = lanes::clamp(a * x, minusOne, one);
     }
     c[levels - 1] = lanes::clamp(ab * d[levels - 1], minusOne, one);
+}
+
+/// exaggeratedTermsOf for one sample's normals. `levels` (default p.levels) lets a caller with a
+/// compile-time count have the loop unrolled.
+EXSHADE_ALWAYS_INLINE void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c, int levels)
+{
+    float na[kMaxLevels][3];
+    for (int i = 0; i < levels; ++i) na[i][0] = n[i].x, na[i][1] = n[i].y, na[i][2] = n[i].z;
+    exaggeratedTermsOf<float>(na, l, p, c, levels);
 }
 
 inline void exaggeratedTerms(const glm::vec3* n, const glm::vec3& l, const Params& p, float* c)
