@@ -22,22 +22,45 @@
 
 namespace exshade::render::detail {
 
-/// Clips the ray o + t d (index space) to `box` (slabs): false when it misses.
-inline bool clipRay(const Vec3d& o, const Vec3d& d, const BBoxd& box, double& t0, double& t1)
+/// The reciprocals of a ray direction's components, for clipRay: 0 where a component is (nearly)
+/// zero, which clipRay then treats as parallel to that axis's slab.
+inline Vec3d reciprocal(const Vec3d& d)
 {
-    t0 = 0.0;
-    t1 = INFINITY;
+    Vec3d inv;
+    for (int a = 0; a < 3; ++a) inv[a] = std::fabs(d[a]) < 1e-300 ? 0.0 : 1.0 / d[a];
+    return inv;
+}
+
+/// Clips the ray o + t d (index space) to `box` (slabs), given inv = reciprocal(d): false when it
+/// misses. Locals throughout, so the slabs' max and min chains stay in registers.
+inline bool clipRay(const Vec3d& o, const Vec3d& inv, const BBoxd& box, double& t0out, double& t1out)
+{
+    double t0 = 0.0, t1 = INFINITY;
     for (int a = 0; a < 3; ++a) {
-        if (std::fabs(d[a]) < 1e-300) {
+        if (inv[a] == 0.0) { // parallel to the slab
             if (o[a] < box.min()[a] || o[a] > box.max()[a]) return false;
             continue;
         }
-        double ta = (box.min()[a] - o[a]) / d[a], tb = (box.max()[a] - o[a]) / d[a];
+        double ta = (box.min()[a] - o[a]) * inv[a], tb = (box.max()[a] - o[a]) * inv[a];
         if (ta > tb) std::swap(ta, tb);
         t0 = std::max(t0, ta);
         t1 = std::min(t1, tb);
     }
+    t0out = t0;
+    t1out = t1;
     return t1 >= t0;
+}
+
+/// floor(x) and ceil(x) for |x| < 2^63, inline (a libm call otherwise, without SSE4.1).
+inline int64_t floorToInt(double x)
+{
+    const int64_t k = int64_t(x); // toward zero
+    return double(k) > x ? k - 1 : k;
+}
+inline int64_t ceilToInt(double x)
+{
+    const int64_t k = int64_t(x);
+    return double(k) < x ? k + 1 : k;
 }
 
 /// The lattice span of the ray o + t d (index space), step dt: ka, the first lattice index in
@@ -49,19 +72,20 @@ inline bool clipRay(const Vec3d& o, const Vec3d& d, const BBoxd& box, double& t0
 inline bool raySpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, const BBoxd* marchBox,
                     int64_t& ka, int64_t& k0, int64_t& k1)
 {
+    const Vec3d inv = reciprocal(d);
     double t0, t1;
-    if (!clipRay(o, d, indexBox, t0, t1)) return false;
-    ka = int64_t(std::ceil(t0 / dt));
+    if (!clipRay(o, inv, indexBox, t0, t1)) return false;
+    ka = ceilToInt(t0 / dt);
     k0 = ka;
-    k1 = int64_t(std::floor(t1 / dt));
+    k1 = floorToInt(t1 / dt);
     if (k1 < k0) return false;
     if (marchBox) {
         const double drift = double(k1 - ka + 2) / RayLattice::kOne + 1e-6; // twice the bound, and double rounding
         const BBoxd wide(marchBox->min() - Vec3d(drift), marchBox->max() + Vec3d(drift));
         double s0, s1;
-        if (!clipRay(o, d, wide, s0, s1)) return false;
-        k0 = std::max(k0, int64_t(std::ceil(s0 / dt)) - 1);
-        k1 = std::min(k1, int64_t(std::floor(s1 / dt)) + 1);
+        if (!clipRay(o, inv, wide, s0, s1)) return false;
+        k0 = std::max(k0, ceilToInt(s0 / dt) - 1);
+        k1 = std::min(k1, floorToInt(s1 / dt) + 1);
     }
     return k1 >= k0;
 }

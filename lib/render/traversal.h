@@ -23,6 +23,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 namespace exshade::render {
 
@@ -43,56 +44,61 @@ public:
         mLat = &lattice;
         const openvdb::Vec3d& dir = lattice.dir();
         for (int a = 0; a < 3; ++a) mInv[a] = dir[a] != 0.0 ? 1.0 / dir[a] : 0.0;
+        mInvDt = 1.0 / lattice.dt();
         mK = k0;
         mK1 = k1;
         lattice.at(k0, mP);
         for (int a = 0; a < 3; ++a) mS[a] = lattice.stepFixed()[a];
+        // the last ray's leaf stays current: the first sample checks that it holds the point
+        if (mWords) setLocal();
     }
 
     /// The next lattice index whose cell is active, and its point; false past k1.
-    /// Inline: a sample in the current leaf costs a few instructions; leaving the leaf (a probe,
-    /// perhaps a jump) is out of line.
+    /// Inline: in the current leaf a sample costs a few register adds, a compare and a bit test
+    /// (the point is kept relative to the leaf, so "still in the leaf" is one unsigned compare and
+    /// the cell's mask word is the local x); leaving the leaf (a probe, perhaps a jump) is out of line.
     EXSHADE_ALWAYS_INLINE bool next(int64_t& k, LatticePoint& p)
     {
-        // the loop's state in locals (registers), written back when it leaves the loop or the leaf
-        int64_t K = mK;
-        RayLattice::Fixed X = mP[0], Y = mP[1], Z = mP[2];
-        const RayLattice::Fixed SX = mS[0], SY = mS[1], SZ = mS[2];
-        while (K <= mK1) {
-            const int x = RayLattice::cellOf(X), y = RayLattice::cellOf(Y), z = RayLattice::cellOf(Z);
-            // in the current leaf: the same bits as its origin above the low three, on every axis
-            if (mLeaf && (((x ^ mLeafOrigin[0]) | (y ^ mLeafOrigin[1]) | (z ^ mLeafOrigin[2])) & ~7) == 0) {
-                const bool on = mLeaf->getValueMask().isOn(unsigned(((x & 7) << 6) | ((y & 7) << 3) | (z & 7)));
-                if (on) {
-                    k = K;
-                    p.cell = openvdb::Coord(x, y, z);
-                    p.u = RayLattice::fraction(X);
-                    p.v = RayLattice::fraction(Y);
-                    p.w = RayLattice::fraction(Z);
-                    mK = K + 1;
-                    mP[0] = X + SX;
-                    mP[1] = Y + SY;
-                    mP[2] = Z + SZ;
-                    return true;
+        for (;;) {
+            if (mWords) {
+                // the scan in locals (registers), written back when it finds a cell or leaves the leaf
+                const uint64_t* const words = mWords;
+                const int64_t K1 = mK1;
+                const RayLattice::Fixed SX = mS[0], SY = mS[1], SZ = mS[2];
+                int64_t K = mK;
+                RayLattice::Fixed X = mL[0], Y = mL[1], Z = mL[2];
+                while (K <= K1) {
+                    // in the leaf: every local coordinate in [0, 8) voxels (a negative one sets the top bits)
+                    if (uint64_t(X | Y | Z) >= kLeafSpan) break;
+                    const int x = RayLattice::cellOf(X), y = RayLattice::cellOf(Y), z = RayLattice::cellOf(Z);
+                    if ((words[x] >> ((y << 3) | z)) & 1u) { // NodeMask<3> bit (x << 6 | y << 3 | z)
+                        k = K;
+                        p.cell = openvdb::Coord(mLeafOrigin[0] + x, mLeafOrigin[1] + y, mLeafOrigin[2] + z);
+                        p.u = RayLattice::fraction(X);
+                        p.v = RayLattice::fraction(Y);
+                        p.w = RayLattice::fraction(Z);
+                        mK = K + 1;
+                        mL[0] = X + SX;
+                        mL[1] = Y + SY;
+                        mL[2] = Z + SZ;
+                        return true;
+                    }
+                    ++K; // an empty cell: the next sample
+                    X += SX;
+                    Y += SY;
+                    Z += SZ;
                 }
-                ++K; // an empty cell: the next sample
-                X += SX;
-                Y += SY;
-                Z += SZ;
-                continue;
+                mK = K;
+                if (K > K1) return false;
+                // left the leaf: the point back in absolute fixed point
+                mP[0] = X + mO[0];
+                mP[1] = Y + mO[1];
+                mP[2] = Z + mO[2];
+                mWords = nullptr;
             }
-            mK = K;
-            mP[0] = X;
-            mP[1] = Y;
-            mP[2] = Z;
-            enterLeaf(openvdb::Coord(x, y, z));
-            K = mK;
-            X = mP[0];
-            Y = mP[1];
-            Z = mP[2];
+            if (mK > mK1) return false;
+            enterLeaf(openvdb::Coord(RayLattice::cellOf(mP[0]), RayLattice::cellOf(mP[1]), RayLattice::cellOf(mP[2])));
         }
-        mK = K;
-        return false;
     }
 
     uint64_t jumps() const { return mJumps; }
@@ -111,12 +117,10 @@ private:
         if (mMap) {
             const int32_t i = mMap->slot(ijk);
             if (i >= 0) {
-                mLeaf = mMap->leaf(i);
-                mLeafOrigin = mLeaf->origin();
+                makeCurrent(mMap->leaf(i));
                 if (mBricks) mBrickNo = i; // the map numbers leaves as the bricks do
                 return;
             }
-            mLeaf = nullptr;
             // the empty cube of slots around this one (its radius r slots), unless r < 2 and the
             // 32^3 block is empty: that block may lie in a larger missing node (wide, sparse
             // scenes), so ask the tree then
@@ -129,13 +133,27 @@ private:
             }
             return;
         }
-        mLeaf = mAcc.probeConstLeaf(ijk);
-        if (mLeaf) {
-            mLeafOrigin = mLeaf->origin();
+        if (const auto* leaf = mAcc.probeConstLeaf(ijk)) {
+            makeCurrent(leaf);
             if (mBricks) mBrickNo = mBricks->number(mLeafOrigin);
             return;
         }
         jumpNode(ijk, treeNodeSide(ijk)); // a missing node (the tree holds no active tiles)
+    }
+
+    /// Makes `leaf` (which holds the point at mK) current: its mask words, its origin, and the
+    /// point relative to it.
+    void makeCurrent(const openvdb::MaskTree::LeafNodeType* leaf)
+    {
+        // NodeMask<3>'s one member is its array of 8 64-bit words (checked below)
+        mWords = reinterpret_cast<const uint64_t*>(&leaf->getValueMask());
+        mLeafOrigin = leaf->origin();
+        for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) << RayLattice::kFracBits;
+        setLocal();
+    }
+    void setLocal()
+    {
+        for (int a = 0; a < 3; ++a) mL[a] = mP[a] - mO[a];
     }
 
     /// The side of the tree's deepest node holding ijk (8 for a missing leaf in a present node).
@@ -162,32 +180,46 @@ private:
         }
         // the last lattice point inside the node, estimated in double, then checked on the
         // lattice: the points from mK to it lie on one segment inside the (convex) node
-        const double q = te / mLat->dt() - 0.01;
+        const double q = te * mInvDt - 0.01;
         int64_t kk = int64_t(q); // floor, inline
         if (double(kk) > q) --kk;
         kk = std::clamp(kk, mK, std::max(mK, mK1));
-        while (kk > mK) {
-            RayLattice::Fixed P[3];
+        RayLattice::Fixed P[3] = {mP[0], mP[1], mP[2]}; // the point at kk (at mK: in the node)
+        if (kk > mK) {
             mLat->at(kk, P);
-            bool inside = true;
-            for (int a = 0; a < 3; ++a) inside = inside && unsigned(RayLattice::cellOf(P[a])) - unsigned(lo[a]) < unsigned(D);
-            if (inside) break;
-            --kk;
+            for (;;) { // back along the lattice (exact integer steps) until the point is in the node
+                bool inside = true;
+                for (int a = 0; a < 3; ++a)
+                    inside = inside && unsigned(RayLattice::cellOf(P[a])) - unsigned(lo[a]) < unsigned(D);
+                if (inside || --kk == mK) break;
+                for (int a = 0; a < 3; ++a) P[a] -= mS[a];
+            }
+            if (kk == mK)
+                for (int a = 0; a < 3; ++a) P[a] = mP[a];
         }
         mK = kk + 1; // the point at kk (or at mK, when nothing lay further) is in the empty node
-        mLat->at(mK, mP);
+        for (int a = 0; a < 3; ++a) mP[a] = P[a] + mS[a];
         ++mJumps;
     }
 
     openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
     const DensityBricks* mBricks;
     const LeafMap* mMap;
-    const openvdb::MaskTree::LeafNodeType* mLeaf = nullptr;
+    using LeafMask = openvdb::MaskTree::LeafNodeType::NodeMaskType;
+    static_assert(sizeof(LeafMask) == 8 * sizeof(uint64_t) && std::is_standard_layout<LeafMask>::value &&
+                      LeafMask::WORD_COUNT == 8,
+                  "a leaf's mask is its 8 words");
+    /// the local coordinates' bound: 8 voxels in fixed point
+    static constexpr uint64_t kLeafSpan = uint64_t(8) << RayLattice::kFracBits;
+    const uint64_t* mWords = nullptr; ///< the current leaf's 8 mask words (null: no leaf is current)
     int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;
+    RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point
+    RayLattice::Fixed mL[3] = {0, 0, 0}; ///< with a current leaf, the point at mK relative to mO (mP is then stale)
     const RayLattice* mLat = nullptr;
     openvdb::Vec3d mInv;
-    RayLattice::Fixed mP[3] = {0, 0, 0}; ///< the point at mK
+    double mInvDt = 1.0;
+    RayLattice::Fixed mP[3] = {0, 0, 0}; ///< the point at mK (without a current leaf)
     RayLattice::Fixed mS[3] = {0, 0, 0}; ///< the lattice's step
     int64_t mK = 0, mK1 = -1;
     uint64_t mJumps = 0;

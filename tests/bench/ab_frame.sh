@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# A/B of builds by bench_frame (one frame's render() time, repeated in one process): the builds'
+# bench_frame binaries are run alternately, ROUNDS processes each, and each process's median is
+# collected; prints each binary's median of medians and every run. Finer than ab_render.sh
+# (microseconds, no load or start-up in the figure). Default ground: VTK's camera and ramp.
+#   tests/bench/ab_frame.sh SHADING ROUNDS BENCH_FRAME...
+#   (EXSHADE_THREADS: default 2; EXSHADE_FRAMES: frames a process, default 15;
+#    EXSHADE_GROUND: vtk (default) or default, which is exshade's camera and the mri-brain preset)
+# Needs out/bench/ch2bet.vdb and out/bench/vtk-ramp.json, which bench_peers.py writes.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+shading=${1:?shading}; rounds=${2:?rounds}; shift 2
+ground=${EXSHADE_GROUND:-vtk}
+tf=out/bench/vtk-ramp.json
+[[ $ground == vtk ]] || tf=mri-brain
+declare -A times
+for ((i = 0; i < rounds; i++)); do
+  for b in "$@"; do
+    t=$("$b" out/bench/ch2bet.vdb "$tf" "$shading" "${EXSHADE_THREADS:-2}" "${EXSHADE_FRAMES:-15}" "$ground" |
+        sed -n 's/.*median \([0-9]*\) us.*/\1/p')
+    times[$b]+="$t "
+  done
+done
+for b in "$@"; do
+  m=$(tr ' ' '\n' <<<"${times[$b]}" | grep . | sort -g | awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}')
+  echo "$b $shading: median $m us (runs: ${times[$b]})"
+done
