@@ -19,6 +19,7 @@
 #include "render/traversal.h"
 #include <tbb/blocked_range.h>
 #include <cmath>
+#include <vector>
 
 namespace exshade::render::detail {
 
@@ -124,9 +125,20 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const int nterms = Layers ? shade.termCount() : 0;
     LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap());
     float terms[shading::kMaxLevels];
+    // a tile row's rays are set up first, then marched: the set-up of one ray (camera ray, map to
+    // index space, clip, lattice: a chain of divisions and a square root) does not depend on
+    // another's, so the processor overlaps a row's set-ups instead of waiting out each one
+    struct RaySetup {
+        Vec3d ow, dw;
+        RayLattice lattice;
+        int64_t k0, k1;
+        int px;
+    };
+    std::vector<RaySetup> row(size_t(std::max(tile, 1)));
     for (int ti = r.begin(); ti != r.end(); ++ti) {
         const int x0 = (ti % tilesX) * tile, y0 = (ti / tilesX) * tile;
-        for (int py = y0; py < std::min(H, y0 + tile); ++py)
+        for (int py = y0; py < std::min(H, y0 + tile); ++py) {
+            int nrays = 0;
             for (int px = x0; px < std::min(W, x0 + tile); ++px) {
                 const Ray ray = camera.ray(px + 0.5, py + 0.5);
                 const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
@@ -136,7 +148,14 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                 // clip to the index box (the lattice's anchor); with skipping, to the march box too
                 int64_t ka, k0, k1;
                 if (!raySpan(oi, di, dt, box, Skip ? &marchBox : nullptr, ka, k0, k1)) continue;
-                const RayLattice lattice(oi, di, dt, ka);
+                row[size_t(nrays++)] = RaySetup{ow, dw, RayLattice(oi, di, dt, ka), k0, k1, px};
+            }
+            for (int ri = 0; ri < nrays; ++ri) {
+                const RaySetup& rs = row[size_t(ri)];
+                const Vec3d &ow = rs.ow, &dw = rs.dw;
+                const RayLattice& lattice = rs.lattice;
+                const int64_t k0 = rs.k0, k1 = rs.k1;
+                const int px = rs.px;
                 shade.beginRay(ow, dw);
                 float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
                 float alb[3] = {0, 0, 0}, lay[shading::kMaxLevels][3] = {};
@@ -231,6 +250,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                         for (int ch = 0; ch < 3; ++ch) img.terms[j * plane + pi * 3 + ch] = lay[j][ch];
                 }
             }
+        }
         bar.add(1);
     }
     if (Skip) ts.jumps += walk.jumps();

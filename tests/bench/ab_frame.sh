@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # A/B of builds by bench_frame (one frame's render() time, repeated in one process): the builds'
-# bench_frame binaries are run alternately, ROUNDS processes each, and each process's median is
-# collected; prints each binary's median of medians and every run. Finer than ab_render.sh
-# (microseconds, no load or start-up in the figure). Default ground: VTK's camera and ramp.
+# bench_frame binaries are run alternately, ROUNDS processes each, and each process's fastest
+# frame is kept (the machine is shared: what else runs slows a frame, never speeds it up); prints
+# each binary's median over its processes and every run and, for two binaries, the median of the
+# rounds' ratios (second / first), in which the drift between rounds cancels. Finer than
+# ab_render.sh: microseconds, and no load or start-up in the figure. Default ground: VTK's camera
+# and ramp.
 #   tests/bench/ab_frame.sh SHADING ROUNDS BENCH_FRAME...
 #   (EXSHADE_THREADS: default 2; EXSHADE_FRAMES: frames a process, default 15;
 #    EXSHADE_GROUND: vtk (default) or default, which is exshade's camera and the mri-brain preset)
@@ -17,10 +20,15 @@ declare -A times
 for ((i = 0; i < rounds; i++)); do
   for b in "$@"; do
     t=$("$b" out/bench/ch2bet.vdb "$tf" "$shading" "${EXSHADE_THREADS:-2}" "${EXSHADE_FRAMES:-15}" "$ground" |
-        sed -n 's/.*median \([0-9]*\) us.*/\1/p')
+        sed -n "s/.*fastest \([0-9]*\) us.*/\1/p")
     times[$b]+="$t "
   done
 done
+if (($# == 2)); then
+  read -ra a <<<"${times[$1]}"; read -ra c <<<"${times[$2]}"
+  ratios=$(for ((i = 0; i < rounds; i++)); do awk -v x="${c[i]}" -v y="${a[i]}" 'BEGIN {printf "%.3f\n", x / y}'; done)
+  echo "second / first, round by round: median $(sort -g <<<"$ratios" | awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}') ($(tr '\n' ' ' <<<"$ratios"))"
+fi
 for b in "$@"; do
   m=$(tr ' ' '\n' <<<"${times[$b]}" | grep . | sort -g | awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}')
   echo "$b $shading: median $m us (runs: ${times[$b]})"
