@@ -32,6 +32,20 @@ EXSHADE_ALWAYS_INLINE glm::vec3 shadingNormal(const Vec3s& g) // per shaded samp
     return glm::vec3(g[0] * inv, g[1] * inv, g[2] * inv);
 }
 
+/// shadingNormal of 4 gradients at once, lane j from gradient j, with its operations in the same
+/// order (common/lanes.h: each lane gets shadingNormal's bits).
+EXSHADE_ALWAYS_INLINE void shadingNormal4(const Vec3s& g0, const Vec3s& g1, const Vec3s& g2, const Vec3s& g3,
+                                          lanes::F4 n[3])
+{
+    using lanes::F4;
+    F4 g[3];
+    for (int a = 0; a < 3; ++a) g[a] = F4{g0[a], g1[a], g2[a], g3[a]};
+    const F4 len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+    const lanes::I4 some = len2 > lanes::splat(1e-12f);
+    const F4 inv = lanes::splat(-1.0f) / lanes::sqrt(len2);
+    for (int a = 0; a < 3; ++a) n[a] = lanes::select(some, g[a] * inv, lanes::splat(0.0f));
+}
+
 /// Where the marcher found a sample: the DensityBricks brick of the walk's leaf (-1: none) and
 /// that leaf's origin. A hint: shaders check that the sample's cell lies in that leaf.
 struct SampleSite {
@@ -82,7 +96,7 @@ inline const NormalPack& packHolding(const FrameContext& f, int first, int count
 template<bool Toon>
 struct ShadeOneLevel {
     static constexpr bool kNormals = true;
-    static constexpr int kBatch = 1;
+    static constexpr int kBatch = 1; // batched like exaggerated shading, it measured 1.04x slower
     PackedTrilinear packed;
     shading::Params params;
     glm::vec3 light;
@@ -168,16 +182,9 @@ struct ShadeExaggerated {
         using lanes::splat;
         for (int j = mCount; j < kBatch; ++j) // idle lanes: zero gradients, zero normals, unused
             for (int i = 0; i < L; ++i) mG[j][i] = Vec3s(0.0f);
-        const F4 tiny = splat(1e-12f), minusOne = splat(-1.0f), zero = splat(0.0f);
+        const F4 zero = splat(0.0f);
         F4 n[L][3];
-        for (int i = 0; i < L; ++i) { // shadingNormal
-            F4 g[3];
-            for (int a = 0; a < 3; ++a) g[a] = F4{mG[0][i][a], mG[1][i][a], mG[2][i][a], mG[3][i][a]};
-            const F4 len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-            const lanes::I4 some = len2 > tiny;
-            const F4 inv = minusOne / lanes::sqrt(len2);
-            for (int a = 0; a < 3; ++a) n[i][a] = lanes::select(some, g[a] * inv, zero);
-        }
+        for (int i = 0; i < L; ++i) shadingNormal4(mG[0][i], mG[1][i], mG[2][i], mG[3][i], n[i]);
         F4 c[L];
         shading::exaggeratedTermsOf<lanes::F4>(n, light, params, c, L);
         if (focus) {
