@@ -192,6 +192,53 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
     }
 }
 
+TEST(LeafMap, TheCubeAheadOfASlotIsEmptyAndAsLargeAsItCanDouble)
+{
+    // against a brute-force search over the leaves, on the clustered masks: forwardCube's cube
+    // holds its slot in the corner facing away from the direction and no leaf; below the cap, the
+    // cube of twice its side, placed the same way, holds one
+    for (uint32_t seed : {7u, 8u}) {
+        const auto mask = clusteredMask(seed);
+        const render::LeafMap map(*mask, render::DensityBricks());
+        ASSERT_FALSE(map.empty());
+        std::vector<Coord> leaves; // in leaf units
+        CoordBBox box;
+        for (auto it = mask->cbeginLeaf(); it; ++it) {
+            leaves.push_back(it->origin() >> 3);
+            box.expand(leaves.back());
+        }
+        auto anyIn = [&](const Coord& lo, int n) {
+            for (const Coord& q : leaves)
+                if (q[0] >= lo[0] && q[0] < lo[0] + n && q[1] >= lo[1] && q[1] < lo[1] + n && q[2] >= lo[2] && q[2] < lo[2] + n)
+                    return true;
+            return false;
+        };
+        std::mt19937 rng(seed * 3);
+        std::uniform_int_distribution<int> pos(-200, 200), coin(0, 1);
+        int large = 0, capped = 0;
+        for (int t = 0; t < 3000; ++t) {
+            const Coord ijk(pos(rng), pos(rng), pos(rng));
+            const bool forward[3] = {coin(rng) == 1, coin(rng) == 1, coin(rng) == 1};
+            Coord lo;
+            const int n = map.forwardCube(ijk, forward, lo);
+            if (map.slot(ijk) >= 0 || !box.isInside(ijk >> 3)) continue;
+            ASSERT_GE(n, 1);
+            const Coord s = ijk >> 3;
+            for (int a = 0; a < 3; ++a) ASSERT_EQ(lo[a], forward[a] ? s[a] : s[a] - n + 1) << "the slot's corner";
+            ASSERT_FALSE(anyIn(lo, n)) << "a leaf in the cube of side " << n << " ahead of " << ijk;
+            if (n < render::LeafMap::kMaxForward) {
+                Coord lo2;
+                for (int a = 0; a < 3; ++a) lo2[a] = forward[a] ? s[a] : s[a] - 2 * n + 1;
+                ASSERT_TRUE(anyIn(lo2, 2 * n)) << "the cube ahead of " << ijk << " could be twice as large";
+            }
+            large += n >= 4;
+            capped += n == render::LeafMap::kMaxForward;
+        }
+        EXPECT_GT(large, 100) << "the masks have empty space around their clusters";
+        EXPECT_GT(capped, 0);
+    }
+}
+
 TEST(LeafMap, AnEmptySlotsRadiusIsTheLargestEmptyCubeAroundIt)
 {
     // against a brute-force search over the leaves, on the clustered masks: the cube of radius r

@@ -52,7 +52,25 @@ LeafMap::LeafMap(const openvdb::MaskTree& occupancy, const DensityBricks& bricks
         mCoarse[(cx * mCoarseDim[1] + cy) * mCoarseDim[2] + cz] = 1;
     }
     mLeaves = std::move(leaves);
-    if (slots <= kMaxRadiusSlots) buildRadii();
+    if (slots <= kMaxRadiusSlots) {
+        buildRadii();
+        buildSums();
+    }
+}
+
+void LeafMap::buildSums()
+{
+    const size_t sy = size_t(mDim[2]) + 1, sx = (size_t(mDim[1]) + 1) * sy;
+    mSat.assign((size_t(mDim[0]) + 1) * sx, 0);
+    for (size_t x = 1; x <= mDim[0]; ++x)
+        for (size_t y = 1; y <= mDim[1]; ++y)
+            for (size_t z = 1; z <= mDim[2]; ++z) {
+                const int32_t here = mSlots[((x - 1) * mDim[1] + (y - 1)) * mDim[2] + (z - 1)] >= 0 ? 1 : 0;
+                mSat[x * sx + y * sy + z] = here + mSat[(x - 1) * sx + y * sy + z] + mSat[x * sx + (y - 1) * sy + z] +
+                                            mSat[x * sx + y * sy + z - 1] - mSat[(x - 1) * sx + (y - 1) * sy + z] -
+                                            mSat[(x - 1) * sx + y * sy + z - 1] - mSat[x * sx + (y - 1) * sy + z - 1] +
+                                            mSat[(x - 1) * sx + (y - 1) * sy + z - 1];
+            }
 }
 
 void LeafMap::buildRadii()

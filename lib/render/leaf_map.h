@@ -4,14 +4,17 @@
 // that leaf. Leaves are numbered as the DensityBricks given (brick i is leaf i), or in the tree's
 // order without bricks. coarseEmpty(ijk) is true when the absolute 32^3 block holding voxel ijk
 // holds no leaf; emptyRadius(ijk) is how many slots on every side of an empty slot are empty
-// too (up to 7). A walk entering a leaf then reads two arrays instead of probing the tree and
+// too (up to 7); forwardCube(ijk, direction) is the largest empty cube (up to 16 slots a side)
+// that reaches ahead of a ray from its slot, found from summed leaf counts. A walk entering a leaf then reads two arrays instead of probing the tree and
 // hashing the brick's origin, and a walk in an empty slot can jump the whole empty cube around
 // it. Not built (empty()) for an empty tree or a box of more than kMaxSlots slots (a sparse
 // volume spread wide): the walk probes the tree then. Read-only after construction; 5 bytes a
-// slot (a few hundred KB on a head scan at 0.5 mm; the radii only up to kMaxRadiusSlots slots).
+// slot and 4 for the summed counts (a few hundred KB on a head scan at 0.5 mm; the radii and the
+// counts only up to kMaxRadiusSlots slots).
 #pragma once
 #include "render/density_bricks.h"
 #include <openvdb/openvdb.h>
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -48,6 +51,34 @@ public:
         if (mRadius.empty() || x >= mDim[0] || y >= mDim[1] || z >= mDim[2]) return 0;
         return mRadius[(size_t(x) * mDim[1] + y) * mDim[2] + z];
     }
+    /// For voxel ijk in a slot without a leaf, inside the map's box: the largest cube of side n
+    /// slots (n a power of two up to kMaxForward; 1: the slot alone) that holds that slot in its
+    /// corner facing away from `forward` (per axis: true, the cube extends to larger slots from
+    /// it; false, to smaller) and no leaf (slots outside the box hold none), with its lowest slot
+    /// in lo (absolute, in leaf units). A ray moving that way crosses up to n slots of it, against
+    /// about r + 1/2 of the cube of emptyRadius r centred on the slot. 0 when not built (more
+    /// than kMaxRadiusSlots slots) or outside the box.
+    int forwardCube(const openvdb::Coord& ijk, const bool forward[3], openvdb::Coord& lo) const
+    {
+        const int s[3] = {(ijk[0] >> 3) - mLo[0], (ijk[1] >> 3) - mLo[1], (ijk[2] >> 3) - mLo[2]};
+        if (mSat.empty()) return 0;
+        for (int a = 0; a < 3; ++a)
+            if (unsigned(s[a]) >= mDim[a]) return 0;
+        int n = 1;
+        for (int m = 2; m <= kMaxForward; m *= 2) {
+            int b0[3], b1[3]; // the cube's slots [b0, b1), clipped to the box
+            for (int a = 0; a < 3; ++a) {
+                b0[a] = std::max(0, forward[a] ? s[a] : s[a] - m + 1);
+                b1[a] = std::min(int(mDim[a]), forward[a] ? s[a] + m : s[a] + 1);
+            }
+            if (leavesIn(b0, b1) != 0) break;
+            n = m;
+        }
+        for (int a = 0; a < 3; ++a) lo[a] = mLo[a] + (forward[a] ? s[a] : s[a] - n + 1);
+        return n;
+    }
+    /// forwardCube's largest side: 32 measured no fewer jumps than 16 on Colin27
+    static constexpr int kMaxForward = 16;
     static constexpr int kMaxRadius = 7;
     static constexpr size_t kMaxRadiusSlots = size_t(1) << 21;
     /// True when the absolute 32^3 block (ijk >> 5) holding voxel ijk has no leaf.
@@ -61,10 +92,21 @@ public:
 
 private:
     void buildRadii();
+    void buildSums();
+    /// The leaves in slots [b0, b1) of the box (b0 < b1 on every axis), from the summed counts.
+    int32_t leavesIn(const int b0[3], const int b1[3]) const
+    {
+        const size_t sy = size_t(mDim[2]) + 1, sx = (size_t(mDim[1]) + 1) * sy;
+        auto S = [&](int x, int y, int z) { return mSat[size_t(x) * sx + size_t(y) * sy + size_t(z)]; };
+        return S(b1[0], b1[1], b1[2]) - S(b0[0], b1[1], b1[2]) - S(b1[0], b0[1], b1[2]) - S(b1[0], b1[1], b0[2]) +
+               S(b0[0], b0[1], b1[2]) + S(b0[0], b1[1], b0[2]) + S(b1[0], b0[1], b0[2]) - S(b0[0], b0[1], b0[2]);
+    }
 
     std::vector<int32_t> mSlots;
     std::vector<uint8_t> mCoarse;
     std::vector<uint8_t> mRadius; ///< emptyRadius per slot (empty: not built)
+    /// leaves in slots [0, x) x [0, y) x [0, z), at (x (dim1 + 1) + y)(dim2 + 1) + z (empty: not built)
+    std::vector<int32_t> mSat;
     std::vector<const Leaf*> mLeaves;
     int mLo[3] = {0, 0, 0}, mCoarseLo[3] = {0, 0, 0};
     unsigned mDim[3] = {0, 0, 0}, mCoarseDim[3] = {0, 0, 0};

@@ -11,7 +11,8 @@
 // the lattice itself, so no point outside the node is ever skipped). The tree must hold no
 // active tiles (buildOccupancy guarantees it). With a LeafMap of the same tree (and bricks),
 // entering a leaf reads the map instead of the tree, and a missing leaf is jumped as the largest
-// cube of empty leaf slots around it (LeafMap::emptyRadius), or as its 32^3 block (or the tree's
+// cube of empty leaf slots around it (LeafMap::emptyRadius) or ahead of it (LeafMap::forwardCube,
+// when the ray crosses more of that one), or as its 32^3 block (or the tree's
 // larger missing node) when that cube is small and the map's coarse level has no leaf there: the
 // same samples, fewer instructions. One walker per thread (it owns an accessor); begin() starts a ray.
 #pragma once
@@ -45,6 +46,7 @@ public:
         const openvdb::Vec3d& dir = lattice.dir();
         for (int a = 0; a < 3; ++a) mInv[a] = dir[a] != 0.0 ? 1.0 / dir[a] : 0.0;
         mInvDt = 1.0 / lattice.dt();
+        for (int a = 0; a < 3; ++a) mForward[a] = dir[a] >= 0.0;
         mK = k0;
         mK1 = k1;
         lattice.at(k0, mP);
@@ -127,6 +129,14 @@ private:
             const int r = mMap->emptyRadius(ijk);
             if (r < 2 && mMap->coarseEmpty(ijk)) {
                 jumpNode(ijk, std::max(32, treeNodeSide(ijk)));
+                return;
+            }
+            // the empty cube ahead of the ray from this slot, when the ray crosses more of it than
+            // of the centred cube (about n slots against r + 1)
+            openvdb::Coord ahead;
+            const int n = mMap->forwardCube(ijk, mForward, ahead);
+            if (n > r + 1) {
+                jumpBox(openvdb::Coord(ahead[0] * 8, ahead[1] * 8, ahead[2] * 8), n * 8);
             } else {
                 const openvdb::Coord lo(((ijk[0] >> 3) - r) * 8, ((ijk[1] >> 3) - r) * 8, ((ijk[2] >> 3) - r) * 8);
                 jumpBox(lo, (2 * r + 1) * 8);
@@ -219,6 +229,7 @@ private:
     const RayLattice* mLat = nullptr;
     openvdb::Vec3d mInv;
     double mInvDt = 1.0;
+    bool mForward[3] = {true, true, true}; ///< the ray's direction is >= 0, per axis
     RayLattice::Fixed mP[3] = {0, 0, 0}; ///< the point at mK (without a current leaf)
     RayLattice::Fixed mS[3] = {0, 0, 0}; ///< the lattice's step
     int64_t mK = 0, mK1 = -1;
