@@ -170,18 +170,31 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
             const render::RayLattice lat(o, d, dt, k0);
             const auto want = bruteForce(*mask, lat, k0, k1);
             std::vector<int64_t> got;
-            walk.begin(lat, k0, k1);
             int64_t k;
             render::LatticePoint p;
-            while (walk.next(k, p)) {
-                got.push_back(k);
-                render::RayLattice::Fixed P[3];
-                lat.at(k, P);
-                const render::LatticePoint q = render::RayLattice::point(P);
-                ASSERT_TRUE(p.cell == q.cell && p.u == q.u && p.v == q.v && p.w == q.w)
-                    << "the point returned is the lattice point itself";
-            }
+            // in one span, and in two that meet just past a visited sample: the second begins
+            // (most often) in the leaf the first left current, which the walk keeps from one
+            // begin() to the next, at a point other than the one after its last sample
+            const auto walkSpan = [&](int64_t a, int64_t b) {
+                walk.begin(lat, a, b);
+                while (walk.next(k, p)) {
+                    got.push_back(k);
+                    render::RayLattice::Fixed P[3];
+                    lat.at(k, P);
+                    const render::LatticePoint q = render::RayLattice::point(P);
+                    ASSERT_TRUE(p.cell == q.cell && p.u == q.u && p.v == q.v && p.w == q.w)
+                        << "the point returned is the lattice point itself";
+                }
+            };
+            walkSpan(k0, k1);
             ASSERT_EQ(got, want) << "seed " << seed << " ray " << r << " dt " << dt << (withMap ? " (map)" : "");
+            if (!want.empty()) {
+                const int64_t m = std::min(k1 - 1, want[want.size() / 2] + 1);
+                got.clear();
+                walkSpan(k0, m);
+                walkSpan(m + 1, k1);
+                ASSERT_EQ(got, want) << "two spans, split after " << m << ": seed " << seed << " ray " << r;
+            }
             samples += uint64_t(k1 - k0 + 1);
             visited += got.size();
         }
@@ -221,7 +234,11 @@ TEST(LeafMap, TheCubeAheadOfASlotIsEmptyAndAsLargeAsItCanDouble)
             const bool forward[3] = {coin(rng) == 1, coin(rng) == 1, coin(rng) == 1};
             Coord lo;
             const int n = map.forwardCube(ijk, forward, lo);
-            if (map.slot(ijk) >= 0 || !box.isInside(ijk >> 3)) continue;
+            if (!box.isInside(ijk >> 3)) {
+                ASSERT_EQ(n, 0) << "outside the map's box";
+                continue;
+            }
+            if (map.slot(ijk) >= 0) continue;
             ASSERT_GE(n, 1);
             const Coord s = ijk >> 3;
             for (int a = 0; a < 3; ++a) ASSERT_EQ(lo[a], forward[a] ? s[a] : s[a] - n + 1) << "the slot's corner";

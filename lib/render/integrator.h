@@ -23,26 +23,17 @@
 
 namespace exshade::render::detail {
 
-/// The reciprocals of a ray direction's components, for clipRay: 0 where a component is (nearly)
-/// zero, which clipRay then treats as parallel to that axis's slab.
-inline Vec3d reciprocal(const Vec3d& d)
-{
-    Vec3d inv;
-    for (int a = 0; a < 3; ++a) inv[a] = std::fabs(d[a]) < 1e-300 ? 0.0 : 1.0 / d[a];
-    return inv;
-}
-
-/// Clips the ray o + t d (index space) to `box` (slabs), given inv = reciprocal(d): false when it
-/// misses. Locals throughout, so the slabs' max and min chains stay in registers.
-inline bool clipRay(const Vec3d& o, const Vec3d& inv, const BBoxd& box, double& t0out, double& t1out)
+/// Clips the ray o + t d (index space) to `box` (slabs): false when it misses. Locals
+/// throughout, so the slabs' max and min chains stay in registers.
+inline bool clipRay(const Vec3d& o, const Vec3d& d, const BBoxd& box, double& t0out, double& t1out)
 {
     double t0 = 0.0, t1 = INFINITY;
     for (int a = 0; a < 3; ++a) {
-        if (inv[a] == 0.0) { // parallel to the slab
+        if (std::fabs(d[a]) < 1e-300) { // parallel to the slab
             if (o[a] < box.min()[a] || o[a] > box.max()[a]) return false;
             continue;
         }
-        double ta = (box.min()[a] - o[a]) * inv[a], tb = (box.max()[a] - o[a]) * inv[a];
+        double ta = (box.min()[a] - o[a]) / d[a], tb = (box.max()[a] - o[a]) / d[a];
         if (ta > tb) std::swap(ta, tb);
         t0 = std::max(t0, ta);
         t1 = std::min(t1, tb);
@@ -73,9 +64,8 @@ inline int64_t ceilToInt(double x)
 inline bool raySpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, const BBoxd* marchBox,
                     int64_t& ka, int64_t& k0, int64_t& k1)
 {
-    const Vec3d inv = reciprocal(d);
     double t0, t1;
-    if (!clipRay(o, inv, indexBox, t0, t1)) return false;
+    if (!clipRay(o, d, indexBox, t0, t1)) return false;
     ka = ceilToInt(t0 / dt);
     k0 = ka;
     k1 = floorToInt(t1 / dt);
@@ -84,7 +74,7 @@ inline bool raySpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& inde
         const double drift = double(k1 - ka + 2) / RayLattice::kOne + 1e-6; // twice the bound, and double rounding
         const BBoxd wide(marchBox->min() - Vec3d(drift), marchBox->max() + Vec3d(drift));
         double s0, s1;
-        if (!clipRay(o, inv, wide, s0, s1)) return false;
+        if (!clipRay(o, d, wide, s0, s1)) return false;
         k0 = std::max(k0, ceilToInt(s0 / dt) - 1);
         k1 = std::min(k1, floorToInt(s1 / dt) + 1);
     }

@@ -4,13 +4,14 @@
 // that leaf. Leaves are numbered as the DensityBricks given (brick i is leaf i), or in the tree's
 // order without bricks. coarseEmpty(ijk) is true when the absolute 32^3 block holding voxel ijk
 // holds no leaf; emptyRadius(ijk) is how many slots on every side of an empty slot are empty
-// too (up to 7); forwardCube(ijk, direction) is the largest empty cube (up to 16 slots a side)
-// that reaches ahead of a ray from its slot, found from summed leaf counts. A walk entering a leaf then reads two arrays instead of probing the tree and
-// hashing the brick's origin, and a walk in an empty slot can jump the whole empty cube around
-// it. Not built (empty()) for an empty tree or a box of more than kMaxSlots slots (a sparse
-// volume spread wide): the walk probes the tree then. Read-only after construction; 5 bytes a
-// slot and 4 for the summed counts (a few hundred KB on a head scan at 0.5 mm; the radii and the
-// counts only up to kMaxRadiusSlots slots).
+// too (up to 7); forwardCube(ijk, forward, lo) is the largest empty cube (up to 16 slots a side)
+// that reaches ahead of a ray from its slot, found from summed leaf counts. A walk entering a
+// leaf then reads two arrays instead of probing the tree and hashing the brick's origin, and a
+// walk in an empty slot can jump a whole empty cube around or ahead of it. Not built (empty())
+// for an empty tree or a box of more than kMaxSlots slots (a sparse volume spread wide): the walk
+// probes the tree then. Read-only after construction; 5 bytes a slot, and about 4 more for the
+// summed counts ((dim + 1) on every axis: more on a thin box), which are built, with the radii,
+// only up to kMaxRadiusSlots slots (about 1 MB in all on a head scan at 0.5 mm).
 #pragma once
 #include "render/density_bricks.h"
 #include <openvdb/openvdb.h>

@@ -24,7 +24,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <type_traits>
 
 namespace exshade::render {
 
@@ -52,7 +51,7 @@ public:
         lattice.at(k0, mP);
         for (int a = 0; a < 3; ++a) mS[a] = lattice.stepFixed()[a];
         // the last ray's leaf stays current: the first sample checks that it holds the point
-        if (mWords) setLocal();
+        if (mMask) setLocal();
     }
 
     /// The next lattice index whose cell is active, and its point; false past k1.
@@ -62,9 +61,9 @@ public:
     EXSHADE_ALWAYS_INLINE bool next(int64_t& k, LatticePoint& p)
     {
         for (;;) {
-            if (mWords) {
+            if (mMask) {
                 // the scan in locals (registers), written back when it finds a cell or leaves the leaf
-                const uint64_t* const words = mWords;
+                const LeafMask& mask = *mMask;
                 const int64_t K1 = mK1;
                 const RayLattice::Fixed SX = mS[0], SY = mS[1], SZ = mS[2];
                 int64_t K = mK;
@@ -73,7 +72,8 @@ public:
                     // in the leaf: every local coordinate in [0, 8) voxels (a negative one sets the top bits)
                     if (uint64_t(X | Y | Z) >= kLeafSpan) break;
                     const int x = RayLattice::cellOf(X), y = RayLattice::cellOf(Y), z = RayLattice::cellOf(Z);
-                    if ((words[x] >> ((y << 3) | z)) & 1u) { // NodeMask<3> bit (x << 6 | y << 3 | z)
+                    // bit (x << 6 | y << 3 | z): bit (y << 3 | z) of word x
+                    if ((mask.getWord<openvdb::Index64>(unsigned(x)) >> ((y << 3) | z)) & 1u) {
                         k = K;
                         p.cell = openvdb::Coord(mLeafOrigin[0] + x, mLeafOrigin[1] + y, mLeafOrigin[2] + z);
                         p.u = RayLattice::fraction(X);
@@ -96,7 +96,7 @@ public:
                 mP[0] = X + mO[0];
                 mP[1] = Y + mO[1];
                 mP[2] = Z + mO[2];
-                mWords = nullptr;
+                mMask = nullptr;
             }
             if (mK > mK1) return false;
             enterLeaf(openvdb::Coord(RayLattice::cellOf(mP[0]), RayLattice::cellOf(mP[1]), RayLattice::cellOf(mP[2])));
@@ -132,7 +132,7 @@ private:
                 return;
             }
             // the empty cube ahead of the ray from this slot, when the ray crosses more of it than
-            // of the centred cube (about n slots against r + 1)
+            // of the centred cube (about n slots against about r + 1/2)
             openvdb::Coord ahead;
             const int n = mMap->forwardCube(ijk, mForward, ahead);
             if (n > r + 1) {
@@ -155,10 +155,10 @@ private:
     /// point relative to it.
     void makeCurrent(const openvdb::MaskTree::LeafNodeType* leaf)
     {
-        // NodeMask<3>'s one member is its array of 8 64-bit words (checked below)
-        mWords = reinterpret_cast<const uint64_t*>(&leaf->getValueMask());
+        mMask = &leaf->getValueMask();
         mLeafOrigin = leaf->origin();
-        for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) << RayLattice::kFracBits;
+        // (a multiply, not a shift: origins can be negative)
+        for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) * (RayLattice::Fixed(1) << RayLattice::kFracBits);
         setLocal();
     }
     void setLocal()
@@ -174,7 +174,7 @@ private:
     }
 
     /// Moves mK past the last lattice point inside the empty, D-aligned cube holding ijk (the
-    /// cell of the point at mK), and mP to the point there.
+    /// cell of the point at mK), and mP to the point at the new mK (the first past that one).
     void jumpNode(const openvdb::Coord& ijk, int D) { jumpBox(ijk & ~(D - 1), D); }
 
     /// The same for the empty cube of side D at lo, which holds the cell of the point at mK.
@@ -216,12 +216,10 @@ private:
     const DensityBricks* mBricks;
     const LeafMap* mMap;
     using LeafMask = openvdb::MaskTree::LeafNodeType::NodeMaskType;
-    static_assert(sizeof(LeafMask) == 8 * sizeof(uint64_t) && std::is_standard_layout<LeafMask>::value &&
-                      LeafMask::WORD_COUNT == 8,
-                  "a leaf's mask is its 8 words");
+    static_assert(LeafMask::WORD_COUNT == 8, "a leaf's mask is 8 words of 64 bits, one per local x");
     /// the local coordinates' bound: 8 voxels in fixed point
     static constexpr uint64_t kLeafSpan = uint64_t(8) << RayLattice::kFracBits;
-    const uint64_t* mWords = nullptr; ///< the current leaf's 8 mask words (null: no leaf is current)
+    const LeafMask* mMask = nullptr; ///< the current leaf's mask (null: no leaf is current)
     int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;
     RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point

@@ -11,25 +11,29 @@
 #    EXSHADE_GROUND: vtk (default) or default, which is exshade's camera and the mri-brain preset)
 # Needs out/bench/ch2bet.vdb and out/bench/vtk-ramp.json, which bench_peers.py writes.
 set -euo pipefail
-cd "$(dirname "$0")/../.."
 shading=${1:?shading}; rounds=${2:?rounds}; shift 2
+bins=()
+for b in "$@"; do bins+=("$(realpath "$b")"); done # before the cd: paths from the caller's folder
+cd "$(dirname "$0")/../.."
 ground=${EXSHADE_GROUND:-vtk}
 tf=out/bench/vtk-ramp.json
 [[ $ground == vtk ]] || tf=mri-brain
-declare -A times
+declare -a times # by argument position: the same binary twice is an A/A run
 for ((i = 0; i < rounds; i++)); do
-  for b in "$@"; do
+  for j in "${!bins[@]}"; do
+    b=${bins[j]}
     t=$("$b" out/bench/ch2bet.vdb "$tf" "$shading" "${EXSHADE_THREADS:-2}" "${EXSHADE_FRAMES:-15}" "$ground" |
         sed -n "s/.*fastest \([0-9]*\) us.*/\1/p")
-    times[$b]+="$t "
+    [[ -n $t ]] || { echo "ab_frame.sh: no time from $b" >&2; exit 1; }
+    times[j]+="$t "
   done
 done
 if (($# == 2)); then
-  read -ra a <<<"${times[$1]}"; read -ra c <<<"${times[$2]}"
+  read -ra a <<<"${times[0]}"; read -ra c <<<"${times[1]}"
   ratios=$(for ((i = 0; i < rounds; i++)); do awk -v x="${c[i]}" -v y="${a[i]}" 'BEGIN {printf "%.3f\n", x / y}'; done)
   echo "second / first, round by round: median $(sort -g <<<"$ratios" | awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}') ($(tr '\n' ' ' <<<"$ratios"))"
 fi
-for b in "$@"; do
-  m=$(tr ' ' '\n' <<<"${times[$b]}" | grep . | sort -g | awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}')
-  echo "$b $shading: median $m us (runs: ${times[$b]})"
+for j in "${!bins[@]}"; do # the median (the lower middle one for an even count)
+  m=$(tr ' ' '\n' <<<"${times[j]}" | grep . | sort -g | awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}')
+  echo "${bins[j]} $shading: median $m us (runs: ${times[j]})"
 done
