@@ -63,7 +63,7 @@ public:
         for (;;) {
             if (mMask) {
                 // the scan in locals (registers), written back when it finds a cell or leaves the leaf
-                const LeafMask& mask = *mMask;
+                const uint64_t* const words = mWords;
                 const int64_t K1 = mK1;
                 const RayLattice::Fixed SX = mS[0], SY = mS[1], SZ = mS[2];
                 int64_t K = mK;
@@ -73,7 +73,7 @@ public:
                     if (uint64_t(X | Y | Z) >= kLeafSpan) break;
                     const int x = RayLattice::cellOf(X), y = RayLattice::cellOf(Y), z = RayLattice::cellOf(Z);
                     // bit (x << 6 | y << 3 | z): bit (y << 3 | z) of word x
-                    if ((mask.getWord<openvdb::Index64>(unsigned(x)) >> ((y << 3) | z)) & 1u) {
+                    if ((words[x] >> ((y << 3) | z)) & 1u) {
                         k = K;
                         p.cell = openvdb::Coord(mLeafOrigin[0] + x, mLeafOrigin[1] + y, mLeafOrigin[2] + z);
                         p.u = RayLattice::fraction(X);
@@ -155,7 +155,10 @@ private:
     /// point relative to it.
     void makeCurrent(const openvdb::MaskTree::LeafNodeType* leaf)
     {
+        // the mask's array of 8 words (word x holds the cells of local x), through the one
+        // accessor that returns a word by reference: it is non-const, and nothing is written
         mMask = &leaf->getValueMask();
+        mWords = &const_cast<LeafMask*>(mMask)->getWord<openvdb::Index64>(0);
         mLeafOrigin = leaf->origin();
         // (a multiply, not a shift: origins can be negative)
         for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) * (RayLattice::Fixed(1) << RayLattice::kFracBits);
@@ -220,6 +223,7 @@ private:
     /// the local coordinates' bound: 8 voxels in fixed point
     static constexpr uint64_t kLeafSpan = uint64_t(8) << RayLattice::kFracBits;
     const LeafMask* mMask = nullptr; ///< the current leaf's mask (null: no leaf is current)
+    const uint64_t* mWords = nullptr; ///< its 8 words (valid while mMask is not null)
     int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;
     RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point
