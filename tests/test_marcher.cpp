@@ -205,6 +205,21 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
     }
 }
 
+namespace {
+
+/// The slots (origin >> 3) of a mask's leaves, and their box.
+std::vector<Coord> leafSlots(const MaskTree& mask, CoordBBox& box)
+{
+    std::vector<Coord> slots;
+    for (auto it = mask.cbeginLeaf(); it; ++it) {
+        slots.push_back(it->origin() >> 3);
+        box.expand(slots.back());
+    }
+    return slots;
+}
+
+} // namespace
+
 TEST(LeafMap, TheCubeAheadOfASlotIsEmptyAndAsLargeAsItCanDouble)
 {
     // against a brute-force search over the leaves, on the clustered masks: forwardCube's cube
@@ -214,12 +229,8 @@ TEST(LeafMap, TheCubeAheadOfASlotIsEmptyAndAsLargeAsItCanDouble)
         const auto mask = clusteredMask(seed);
         const render::LeafMap map(*mask, render::DensityBricks());
         ASSERT_FALSE(map.empty());
-        std::vector<Coord> leaves; // in leaf units
-        CoordBBox box;
-        for (auto it = mask->cbeginLeaf(); it; ++it) {
-            leaves.push_back(it->origin() >> 3);
-            box.expand(leaves.back());
-        }
+        CoordBBox box; // the leaves' slots' box: the map's
+        const std::vector<Coord> leaves = leafSlots(*mask, box);
         auto anyIn = [&](const Coord& lo, int n) {
             for (const Coord& q : leaves)
                 if (q[0] >= lo[0] && q[0] < lo[0] + n && q[1] >= lo[1] && q[1] < lo[1] + n && q[2] >= lo[2] && q[2] < lo[2] + n)
@@ -264,12 +275,8 @@ TEST(LeafMap, AnEmptySlotsRadiusIsTheLargestEmptyCubeAroundIt)
         const auto mask = clusteredMask(seed);
         const render::LeafMap map(*mask, render::DensityBricks());
         ASSERT_FALSE(map.empty());
-        std::vector<Coord> leaves; // in leaf units
-        CoordBBox box;             // theirs: the map's slots
-        for (auto it = mask->cbeginLeaf(); it; ++it) {
-            leaves.push_back(it->origin() >> 3);
-            box.expand(leaves.back());
-        }
+        CoordBBox box; // the leaves' slots' box: the map's
+        const std::vector<Coord> leaves = leafSlots(*mask, box);
         auto chebyshev = [&](const Coord& L) {
             int best = std::numeric_limits<int>::max();
             for (const Coord& q : leaves)

@@ -11,7 +11,7 @@
 // for an empty tree or a box of more than kMaxSlots slots (a sparse volume spread wide): the walk
 // probes the tree then. Read-only after construction; 5 bytes a slot, and about 4 more for the
 // summed counts ((dim + 1) on every axis: more on a thin box), which are built, with the radii,
-// only up to kMaxRadiusSlots slots (about 1 MB in all on a head scan at 0.5 mm).
+// only up to kMaxRadiusSlots slots (2^21: at most about 19 MB in all).
 #pragma once
 #include "render/density_bricks.h"
 #include <openvdb/openvdb.h>

@@ -51,7 +51,7 @@ public:
         lattice.at(k0, mP);
         for (int a = 0; a < 3; ++a) mS[a] = lattice.stepFixed()[a];
         // the last ray's leaf stays current: the first sample checks that it holds the point
-        if (mMask) setLocal();
+        if (mWords) setLocal();
     }
 
     /// The next lattice index whose cell is active, and its point; false past k1.
@@ -61,7 +61,7 @@ public:
     EXSHADE_ALWAYS_INLINE bool next(int64_t& k, LatticePoint& p)
     {
         for (;;) {
-            if (mMask) {
+            if (mWords) {
                 // the scan in locals (registers), written back when it finds a cell or leaves the leaf
                 const uint64_t* const words = mWords;
                 const int64_t K1 = mK1;
@@ -96,7 +96,7 @@ public:
                 mP[0] = X + mO[0];
                 mP[1] = Y + mO[1];
                 mP[2] = Z + mO[2];
-                mMask = nullptr;
+                mWords = nullptr;
             }
             if (mK > mK1) return false;
             enterLeaf(openvdb::Coord(RayLattice::cellOf(mP[0]), RayLattice::cellOf(mP[1]), RayLattice::cellOf(mP[2])));
@@ -157,8 +157,7 @@ private:
     {
         // the mask's array of 8 words (word x holds the cells of local x), through the one
         // accessor that returns a word by reference: it is non-const, and nothing is written
-        mMask = &leaf->getValueMask();
-        mWords = &const_cast<LeafMask*>(mMask)->getWord<openvdb::Index64>(0);
+        mWords = &const_cast<LeafMask&>(leaf->getValueMask()).getWord<openvdb::Index64>(0);
         mLeafOrigin = leaf->origin();
         // (a multiply, not a shift: origins can be negative)
         for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) * (RayLattice::Fixed(1) << RayLattice::kFracBits);
@@ -222,8 +221,7 @@ private:
     static_assert(LeafMask::WORD_COUNT == 8, "a leaf's mask is 8 words of 64 bits, one per local x");
     /// the local coordinates' bound: 8 voxels in fixed point
     static constexpr uint64_t kLeafSpan = uint64_t(8) << RayLattice::kFracBits;
-    const LeafMask* mMask = nullptr; ///< the current leaf's mask (null: no leaf is current)
-    const uint64_t* mWords = nullptr; ///< its 8 words (valid while mMask is not null)
+    const uint64_t* mWords = nullptr; ///< the current leaf's 8 mask words (null: no leaf is current)
     int32_t mBrickNo = -1;
     openvdb::Coord mLeafOrigin;
     RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point

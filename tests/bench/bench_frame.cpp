@@ -2,11 +2,12 @@
 // exshade-render --verbose times a frame to the millisecond, in a process that has just loaded the
 // stack; this loads it once, builds the scene once, and renders the same frame ROUNDS times,
 // printing the median and the fastest in microseconds. Run two builds' copies alternately
-// (tests/bench/ab_frame.sh does) and compare their medians: the machine drifts, so only ratios of
-// interleaved runs mean anything.
+// (tests/bench/ab_frame.sh does, comparing each process's fastest frame): the machine drifts, so
+// only ratios of interleaved runs mean anything.
 // Usage: bench_frame STACK.vdb TF SHADING THREADS ROUNDS [vtk|default]
 //   TF: a transfer function argument (a preset name or a JSON file); SHADING: none, lit, toon or
 //   exaggerated; vtk: VTK's camera of bench_peers.py (default: exshade's framing).
+#include "tests/bench/vtk_ground.h"
 #include "render/renderer.h"
 #include "stack/stack_file.h"
 #include <tbb/global_control.h>
@@ -43,12 +44,7 @@ int main(int argc, char** argv)
         const Scene scene(st, tf, ro);
         CameraOptions co;
         co.width = co.height = 512;
-        if (vtkCamera) { // VTK's ground (bench_peers.py)
-            co.eye = glm::dvec3(395.5, -16.5, 8.5);
-            co.lookat = glm::dvec3(-0.5, -16.5, 8.5);
-            co.up = glm::dvec3(0, 0, 1);
-            co.fov = 44.8;
-        }
+        if (vtkCamera) bench::useVtkGround(co); // VTK's ground (bench_peers.py)
         const Camera cam = cameraFor(scene, co);
         std::vector<double> us;
         for (int r = 0; r < rounds; ++r) {

@@ -21,6 +21,7 @@
 //   TF: a preset name or a transfer-function file; CAMERA: vtk (VTK's ground of bench_peers.py,
 //   for the Colin27 ch2bet stack, world mm) or default (exshade-render's default camera).
 #include "common/progress.h"
+#include "tests/bench/vtk_ground.h"
 #include "render/integrator.h"
 #include "render/renderer.h"
 #include "stack/stack_file.h"
@@ -268,12 +269,7 @@ int main(int argc, char** argv)
         return 1;
     }
     CameraOptions co;
-    if (vtkCamera) { // VTK's ground (bench_peers.py)
-        co.eye = glm::dvec3(395.5, -16.5, 8.5);
-        co.lookat = glm::dvec3(-0.5, -16.5, 8.5);
-        co.up = glm::dvec3(0, 0, 1);
-        co.fov = 44.8;
-    }
+    if (vtkCamera) bench::useVtkGround(co); // VTK's ground (bench_peers.py)
     const Camera cam = cameraFor(scene, co);
     FrameContext f{scene, ro, ro.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(ro.light)))), 0u};
 
