@@ -166,7 +166,7 @@ struct ShadeExaggerated {
     /// of kBatch lanes (and its focus falloff), run() shades the lanes pushed at once, with
     /// fromGradients' operations in the same order in 4-float lanes (common/lanes.h: the same
     /// bits), and empties the batch.
-    int push(const LatticePoint& p, double t, const SampleSite& site)
+    EXSHADE_ALWAYS_INLINE int push(const LatticePoint& p, double t, const SampleSite& site)
     {
         const int j = mCount++;
         packed.levels<L>(p.cell, p.u, p.v, p.w, mG[j], site.brick, site.origin);
