@@ -18,6 +18,7 @@
 #include <openvdb/openvdb.h>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace exshade::render::detail {
@@ -32,14 +33,12 @@ EXSHADE_ALWAYS_INLINE glm::vec3 shadingNormal(const Vec3s& g) // per shaded samp
     return glm::vec3(g[0] * inv, g[1] * inv, g[2] * inv);
 }
 
-/// shadingNormal of 4 gradients at once, lane j from gradient j, with its operations in the same
-/// order (common/lanes.h: each lane gets shadingNormal's bits).
-EXSHADE_ALWAYS_INLINE void shadingNormal4(const Vec3s& g0, const Vec3s& g1, const Vec3s& g2, const Vec3s& g3,
-                                          lanes::F4 n[3])
+/// shadingNormal of 4 gradients at once, given by component (g[a] lane j: component a of
+/// gradient j), with its operations in the same order (common/lanes.h: each lane gets
+/// shadingNormal's bits).
+EXSHADE_ALWAYS_INLINE void shadingNormal4(const lanes::F4 g[3], lanes::F4 n[3])
 {
     using lanes::F4;
-    F4 g[3];
-    for (int a = 0; a < 3; ++a) g[a] = F4{g0[a], g1[a], g2[a], g3[a]};
     const F4 len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
     const lanes::I4 some = len2 > lanes::splat(1e-12f);
     const F4 inv = lanes::splat(-1.0f) / lanes::sqrt(len2);
@@ -184,7 +183,11 @@ struct ShadeExaggerated {
             for (int i = 0; i < L; ++i) mG[j][i] = Vec3s(0.0f);
         const F4 zero = splat(0.0f);
         F4 n[L][3];
-        for (int i = 0; i < L; ++i) shadingNormal4(mG[0][i], mG[1][i], mG[2][i], mG[3][i], n[i]);
+        for (int i = 0; i < L; ++i) {
+            F4 g[3];
+            for (int a = 0; a < 3; ++a) g[a] = F4{mG[0][i][a], mG[1][i][a], mG[2][i][a], mG[3][i][a]};
+            shadingNormal4(g, n[i]);
+        }
         F4 c[L];
         shading::exaggeratedTermsOf<lanes::F4>(n, light, params, c, L);
         if (focus) {
@@ -224,14 +227,31 @@ struct VoxelExaggerated {
     }
     void operator()(const Vec3s* rec, float& S, float& D) const
     {
-        glm::vec3 n[L];
-        float terms[L];
-        for (int i = 0; i < L; ++i) n[i] = shadingNormal(rec[i]);
-        shading::exaggeratedTerms(n, light, params, terms, L);
-        float detail = 0.0f;
-        for (int i = 0; i + 1 < L; ++i) detail += coef[i] * terms[i];
-        D = detail;
-        S = offset + detail + coef[L - 1] * terms[L - 1];
+        const Vec3s* const recs[4] = {rec, rec, rec, rec};
+        float s4[4], d4[4];
+        four(recs, s4, d4);
+        S = s4[0];
+        D = d4[0];
+    }
+    /// The pairs of 4 records at once, lane j from recs[j], with operator()'s operations in
+    /// 4-float lanes (common/lanes.h: each lane gets the bits of the one-voxel formula).
+    EXSHADE_ALWAYS_INLINE void four(const Vec3s* const recs[4], float S[4], float D[4]) const
+    {
+        using lanes::F4;
+        using lanes::splat;
+        F4 n[L][3];
+        for (int i = 0; i < L; ++i) {
+            F4 g[3];
+            for (int a = 0; a < 3; ++a) g[a] = F4{recs[0][i][a], recs[1][i][a], recs[2][i][a], recs[3][i][a]};
+            shadingNormal4(g, n[i]);
+        }
+        F4 c[L];
+        shading::exaggeratedTermsOf<F4>(n, light, params, c, L);
+        F4 detail = splat(0.0f);
+        for (int i = 0; i + 1 < L; ++i) detail += splat(coef[i]) * c[i];
+        const F4 s = splat(offset) + detail + splat(coef[L - 1]) * c[L - 1];
+        std::memcpy(S, &s, sizeof s);
+        std::memcpy(D, &detail, sizeof detail);
     }
 };
 
@@ -285,7 +305,10 @@ struct ShadePreshaded {
         } else {
             fetchCell(acc, ijk, idx);
         }
+        // every corner's entry probed first; the misses' records are then read and shaded 4 at
+        // a time, their loads issued together instead of each waiting behind the last one's shade
         partial = false;
+        int miss[8], nm = 0;
         for (int k = 0; k < 8; ++k) {
             const int32_t r = idx[k];
             H[k] = r < 0 ? 0.0f : 1.0f;
@@ -294,14 +317,33 @@ struct ShadePreshaded {
                 partial = true;
                 continue;
             }
-            ShadeCache::Entry& e = table[uint32_t(r) & ShadeCache::kMask];
+            const ShadeCache::Entry& e = table[uint32_t(r) & ShadeCache::kMask];
             if (e.record != r || e.stamp != stamp) {
-                voxel(&pack.records[size_t(r) * size_t(pack.levels)], e.s, e.d);
-                e.record = r;
-                e.stamp = stamp;
+                miss[nm++] = k;
+                continue;
             }
             S[k] = e.s;
             D[k] = e.d;
+        }
+        const size_t stride = size_t(pack.levels);
+        for (int b = 0; b < nm; b += 4) {
+            const int n = std::min(4, nm - b);
+            const Vec3s* recs[4];
+            for (int j = 0; j < 4; ++j) // idle lanes repeat the first
+                recs[j] = &pack.records[size_t(idx[miss[b + (j < n ? j : 0)]]) * stride];
+            float s4[4], d4[4];
+            voxel.four(recs, s4, d4);
+            for (int j = 0; j < n; ++j) {
+                const int k = miss[b + j];
+                S[k] = s4[j];
+                D[k] = d4[j];
+                // two corners whose records share a slot: the later one keeps it (both got their pair)
+                ShadeCache::Entry& e = table[uint32_t(idx[k]) & ShadeCache::kMask];
+                e.record = idx[k];
+                e.stamp = stamp;
+                e.s = s4[j];
+                e.d = d4[j];
+            }
         }
     }
 
