@@ -369,3 +369,21 @@ TEST(RenderCli, AFocusRendersWithTheDefaultRadiusOrAGivenOneAndAFarOneRemovesThe
     EXPECT_GT(allScale, 1.0) << "the scene has detail";
     EXPECT_EQ(farScale, 0.0) << "a focus a million radii away removes it";
 }
+
+TEST(RenderCli, RepeatedRendersWriteTheSameImageAndReportBothTimes)
+{
+    // --repeat renders one frame N times in one process (a renderer's later frames, as VTK's are
+    // timed): the image written is the one a single render writes, and --verbose reports the
+    // first render apart from the median of the others
+    const std::string one = dir() + "/rep1.exr", five = dir() + "/rep5.exr";
+    std::string log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + one + " --res 40,32 --float --quiet", &log), 0) << log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + five + " --res 40,32 --float --verbose --repeat 5", &log), 0) << log;
+    EXPECT_NE(log.find("first "), std::string::npos) << log;
+    EXPECT_NE(log.find("the median of the other 4"), std::string::npos) << log;
+    const auto a = image::readExr(one), b = image::readExr(five);
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    EXPECT_EQ(a.pixels, b.pixels);
+    EXPECT_GT(*std::max_element(a.pixels.begin(), a.pixels.end()), 0.0f) << "something was rendered";
+    expectFailure(stackFile() + " --repeat 0", dir() + "/rep0.exr", "--repeat", 2);
+}

@@ -12,10 +12,11 @@ Modes: VTK shaded against exshade exaggerated (4 levels) and lit; VTK unshaded a
 none. vdb_render (OpenVDB's renderer, Debian's libopenvdb-tools) renders an opacity-matched grid
 (build/tests/opacity_grid: sigma = -ln(1 - alpha) per mm of the same ramp, absorb + scatter = 1),
 its own single scattering with a shadow ray per sample (-shadowstep 3): more work per sample. Threads: both on every core; VTK's count is the one its mapper reports back.
-Clock: each renderer's own wall-clock timer around one frame. "frame": acceleration structures
-built outside the timed frame for both (VTK: a later frame, after its first built the gradient
-and min-max structures; exshade: the render phase, after the scene build). "with build": both
-inside (VTK: its first frame, which also opens the window; exshade: scene build + render).
+Clock: each renderer's own wall-clock timer around one frame. "frame": the median of 5 later
+frames of one process, the acceleration structures built before them, for both (VTK: after its
+first frame built the gradient and min-max structures; exshade: `--repeat 6`, after the scene
+build and a first render). "with build": both inside (VTK: its first frame, which also opens the
+window; exshade: scene build + its first render, which also faults in the image's memory).
 Prints a markdown report. EXSHADE_BENCH_REPEATS sets the interleaved rounds (default 7)."""
 import gzip, os, re, shutil, struct, subprocess, sys, tempfile, json
 sys.path.insert(0, os.path.dirname(__file__))
@@ -66,11 +67,15 @@ def fmt(v):
 
 
 def exshade(stack, args, tf=None, out="peer.exr"):
-    cmd = [RENDER, stack, "-o", os.path.join(WORK, out), "--res", "512,512", "--step", "0.5", "--verbose"] + args
+    # 6 renders of the frame: "render" is the median of the last 5 (VTK's frame: the median of 5
+    # later frames), "first" the first
+    cmd = [RENDER, stack, "-o", os.path.join(WORK, out), "--res", "512,512", "--step", "0.5", "--verbose",
+           "--repeat", "6"] + args
     if tf:
         cmd += ["--tf", tf]
     t = run(cmd)
-    return {"render": number(r"render\s+([\d.]+) s", t), "build": number(r"build\s+([\d.]+) s", t),
+    return {"render": number(r"render\s+([\d.]+) s", t), "first": number(r"first\s+([\d.]+) s", t),
+            "build": number(r"build\s+([\d.]+) s", t),
             "samples": number(r"([\d.]+) M samples", t), "shaded": number(r"\(([\d.]+) M shaded\)", t)}
 
 
@@ -150,12 +155,14 @@ def main():
     print("# exshade-render against VTK, each on its own ground\n")
     print("Command: `/usr/bin/python3 tests/bench/bench_peers.py` (via `scripts/bench.sh`). Colin27 ch2bet, "
           "512x512, step 0.5 mm; %d interleaved rounds, medians. VTK 9 `vtkFixedPointVolumeRayCastMapper` under "
-          "xvfb-run; each renderer timed by its own wall clock around one frame." % REPEATS)
+          "xvfb-run; each renderer timed by its own wall clock around one frame: \"frame\" is the median of 5 later "
+          "frames of one process for both (exshade: `--repeat 6`), \"first frame\" / \"build + first frame\" the first, "
+          "with the acceleration structures built inside it." % REPEATS)
     print("Machine: %s.\n" % machine())
     threads = sorted({r["threads"] for k, v in runs.items() if k[1:2] == ("vtk",) for r in v})
     print("VTK's mapper reported %s thread(s) (asked for %d); exshade ran on all %d cores (TBB).\n" %
           ("/".join(map(str, threads)), os.cpu_count(), os.cpu_count()))
-    print("| ground | VTK mode | VTK frame s | VTK first frame s | exshade model | exshade frame s | exshade build + frame s | "
+    print("| ground | VTK mode | VTK frame s | VTK first frame s | exshade model | exshade frame s | exshade build + first frame s | "
           "exshade / VTK (frame) | target | M samples (shaded) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5, "exaggerated --preshade": 0.5}
@@ -163,10 +170,10 @@ def main():
         for vmode, models in (("on", ("exaggerated", "exaggerated --preshade", "lit")), ("off", ("none",))):
             vf, v1 = med((g, "vtk", vmode), "frame"), med((g, "vtk", vmode), "first")
             for m in models:
-                ef, eb = med((g, "ex", m), "render"), med((g, "ex", m), "build")
+                ef, eb = med((g, "ex", m), "render"), med((g, "ex", m), "build") + med((g, "ex", m), "first")
                 ratio = ef / vf
                 print("| %s | %s | %.4f | %.3f | %s | %.4f | %.4f | %.2f | <= %.1f: %s | %.2f (%.2f) |" % (
-                    name, "shaded" if vmode == "on" else "unshaded", vf, v1, m, ef, ef + eb, ratio, targets[m],
+                    name, "shaded" if vmode == "on" else "unshaded", vf, v1, m, ef, eb, ratio, targets[m],
                     "met" if ratio <= targets[m] else "not met", med((g, "ex", m), "samples"), med((g, "ex", m), "shaded")))
     print("\n| ground | vdb_render frame s (shadow rays) | exshade exaggerated frame s | exshade / vdb_render |")
     print("|---|---|---|---|")

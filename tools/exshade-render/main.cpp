@@ -10,6 +10,7 @@
 #include "image/image_io.h"
 #include "render/renderer.h"
 #include "stack/prepare.h"
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -30,7 +31,7 @@ struct Cli {
     // vanish (the shape would look smaller than its lit picture); black would hide dark shading
     std::array<float, 3> background{0.18f, 0.18f, 0.18f};
     image::ExrOptions exr;
-    int threads = 0, turntable = 0;
+    int threads = 0, turntable = 0, repeat = 1;
     std::optional<double> focusRadius;
     bool verbose = false, quiet = false, elevationGiven = false;
     std::string help; ///< the --help text, when it was asked for
@@ -157,6 +158,10 @@ cli::CommandLine commandLine(Cli& c)
                         "where nothing clips)",
             r.termLayers);
     cl.text("--grid", "NAME", "plain .vdb input (not a stack): the float grid", c.grid, "the first");
+    cl.option("--repeat", "N", "render each frame N times in this process and write the last (benchmarking: with "
+                               "--verbose, render is the median of the renders after the first, as a renderer's later "
+                               "frames are timed, and first is the first, which also faults in its image's memory)",
+              [&c](const std::string& v) { c.repeat = int(parseInt("--repeat", v, 1, 1000)); });
     cl.flag("--verbose", "print load, build, render and write times and samples per second", c.verbose);
     cl.flag("--quiet", "print nothing but errors", c.quiet);
     cl.helpFlag("-h,--help", "this text");
@@ -282,7 +287,18 @@ int main(int argc, char** argv)
             if (cli.turntable) cam.azimuth += 360.0 * f / frames;
             const render::Camera camera = render::cameraFor(scene, cam);
             render::RenderStats rs;
-            const auto img = render::render(scene, camera, cli.render, &rs);
+            render::Image img;
+            std::vector<double> later; // the renders after the first (--repeat)
+            double firstSeconds = 0.0;
+            for (int r = 0; r < cli.repeat; ++r) {
+                img = render::render(scene, camera, cli.render, &rs);
+                if (r == 0) firstSeconds = rs.seconds;
+                else later.push_back(rs.seconds);
+            }
+            if (!later.empty()) { // the median (the lower middle one of an even count)
+                std::sort(later.begin(), later.end());
+                rs.seconds = later[(later.size() - 1) / 2];
+            }
             const std::string out = cli.turntable ? frameName(cli.output, f) : cli.output;
             auto exr = cli.exr;
             exr.attributes["commandLine"] = cli.commandLine;
@@ -339,6 +355,9 @@ int main(int argc, char** argv)
                     std::printf("  load    %8.3f s\n", loadSeconds);
                     std::printf("  build   %8.3f s  (skipping tree and normal pack for this transfer function)\n", buildSeconds);
                 }
+                if (cli.repeat > 1)
+                    std::printf("  first   %8.3f s  (the first of %d renders; render: the median of the other %d)\n",
+                                firstSeconds, cli.repeat, cli.repeat - 1);
                 std::printf("  render  %8.3f s  %.1f M samples (%.1f M shaded), %.1f M samples/s, %llu jumps\n",
                             rs.seconds, rs.samples / 1e6, rs.shaded / 1e6, rs.samples / 1e6 / std::max(rs.seconds, 1e-9),
                             (unsigned long long)rs.jumps);
