@@ -593,6 +593,37 @@ TEST(Focus, DetailFadesAwayFromThePointOfInterestAndHoldsAtIt)
     EXPECT_GT(maxDiff(f, all), 1e-2) << "the scene had detail to remove";
 }
 
+TEST(Layers, DepthAndNormalPlanesExistOnlyWhenAskedForAndChangeNoOtherPixel)
+{
+    // the renderer allocates and fills an image's depth and N planes only for a writer that
+    // writes them (RenderOptions::depthLayer, normalLayer); without them every other plane holds
+    // the same bits, for every model, pre-shading included
+    const auto s = prepStack(grids::sample(grids::torus(), {48, 48, 48}), 4);
+    for (auto model : {shading::Model::None, shading::Model::Lit, shading::Model::Exaggerated})
+        for (bool preshade : {false, true}) {
+            if (preshade && model != shading::Model::Exaggerated) continue;
+            render::RenderOptions all, bare;
+            all.model = bare.model = model;
+            all.preshade = bare.preshade = preshade;
+            bare.depthLayer = bare.normalLayer = false;
+            const auto a = renderStack(s, all, smallCamera(96)), b = renderStack(s, bare, smallCamera(96));
+            const std::string what = shading::modelName(model) + (preshade ? " --preshade" : "");
+            EXPECT_EQ(a.rgba, b.rgba) << what;
+            EXPECT_GT(coverage(a), 0.05) << what;
+            EXPECT_EQ(a.depth.size(), a.rgba.size() / 4) << what;
+            EXPECT_EQ(a.normal.size(), a.rgba.size() / 4 * 3) << what;
+            EXPECT_GT(*std::max_element(a.depth.begin(), a.depth.end()), 0.0f) << what;
+            EXPECT_TRUE(b.depth.empty()) << what;
+            EXPECT_TRUE(b.normal.empty()) << what;
+            // a writer asked for a plane the image lacks refuses, and writes nothing
+            const std::string out = tst::tempDir("layers") + "/bare.exr";
+            image::ExrOptions eo;
+            eo.depth = true;
+            EXPECT_THROW(image::writeExr(out, b, eo), Error) << what;
+            EXPECT_FALSE(tst::exists(out)) << what;
+        }
+}
+
 TEST(Preshade, TheSameImageWithSkippingOrWithoutAndOnAnyThreadCount)
 {
     // a voxel's shade depends on its record alone: which thread computes it, and whether the walk's

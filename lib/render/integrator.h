@@ -106,6 +106,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const Vec3d i0 = xf.worldToIndex(Vec3d(0.0)), ix = xf.worldToIndex(Vec3d(1, 0, 0)) - i0,
                 iy = xf.worldToIndex(Vec3d(0, 1, 0)) - i0, iz = xf.worldToIndex(Vec3d(0, 0, 1)) - i0;
     const double termination = f.options.termination;
+    const bool depthLayer = f.options.depthLayer, normalLayer = f.options.normalLayer; // their planes exist
     const int W = camera.width(), H = camera.height();
     const size_t plane = size_t(W) * H * 3;
 
@@ -227,8 +228,8 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                 img.rgba[pi * 4 + 1] = C[1];
                 img.rgba[pi * 4 + 2] = C[2];
                 img.rgba[pi * 4 + 3] = A;
-                img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
-                const float nl = glm::length(sNormal);
+                if (depthLayer) img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
+                const float nl = normalLayer ? glm::length(sNormal) : 0.0f;
                 if (nl > 1e-6f) {
                     img.normal[pi * 3 + 0] = sNormal.x / nl;
                     img.normal[pi * 3 + 1] = sNormal.y / nl;

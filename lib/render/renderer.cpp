@@ -190,8 +190,8 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     img.width = W;
     img.height = H;
     img.rgba.assign(size_t(W) * H * 4, 0.0f);
-    img.depth.assign(size_t(W) * H, 0.0f);
-    img.normal.assign(size_t(W) * H * 3, 0.0f);
+    if (o.depthLayer) img.depth.assign(size_t(W) * H, 0.0f);
+    if (o.normalLayer) img.normal.assign(size_t(W) * H * 3, 0.0f);
     if (o.termLayers) {
         img.termCount = nlev;
         img.albedo.assign(size_t(W) * H * 3, 0.0f);

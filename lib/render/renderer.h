@@ -53,7 +53,9 @@ struct RenderOptions {
     /// or slower than the exact path by the scene (docs/BENCHMARKS.md charts its error against
     /// its time). No term layers.
     bool preshade = false;
-    bool normalLayer = true;                  ///< pre-shading: fill Image::normal (the exact paths always do)
+    /// Fill Image::normal (else it stays empty, and pre-shading skips the exact level-0 blend it
+    /// needs) and Image::depth (else empty): an image's planes only where they are written.
+    bool normalLayer = true, depthLayer = true;
     void validate() const;
 };
 

@@ -201,7 +201,8 @@ Cli parse(int argc, char** argv)
             throw UsageError("-o " + o + ": the output is an OpenEXR file (linear, premultiplied) and must end in .exr; "
                              "for an sRGB picture add --preview FILE.png");
     }
-    c.render.normalLayer = c.exr.normal; // the N layer is computed only when written
+    c.render.normalLayer = c.exr.normal; // the N and Z layers are computed only when written
+    c.render.depthLayer = c.exr.depth;
     c.render.validate();                  // the model's options together (--preshade's), before any file is read
     if (c.camera.view && !c.elevationGiven) c.camera.elevation = 0.0; // a named view is canonical
     c.camera.validate();
