@@ -42,6 +42,7 @@ int main(int argc, char** argv)
         ro.model = shading::parseModel(preshade ? shading.substr(0, shading.size() - pre.size()) : shading);
         ro.preshade = preshade;
         ro.step = 0.5;
+        ro.depthLayer = ro.normalLayer = false; // exshade-render without --depth and --normals
         ro.shade.levels = int(st->levels.size());
         ro.shade.weights = shading::schemeWeights(shading::WeightScheme::Sigma, st->info.levelSigmas, ro.shade.levels);
         const Scene scene(st, tf, ro);
