@@ -190,6 +190,7 @@ int main(int argc, char** argv)
     put("fuzz_options_render", "exaggerated", args({"s.vdb", "-o", "a.exr", "--preview", "a.png", "--shading", "exaggerated", "--exaggeration", "8", "--levels", "3", "--res", "64,48"}));
     put("fuzz_options_render", "camera", args({"s.vdb", "-o", "a.exr", "--azimuth", "30", "--elevation", "-20", "--fov", "40", "--step", "0.5", "--turntable", "4", "--threads", "2"}));
     put("fuzz_options_render", "weights", args({"s.vdb", "-o", "a.exr", "--weights", "1,0.5,0.25", "--base-weight", "0.5", "--ambient", "0.1", "--tf", "ct-bone"}));
+    put("fuzz_options_render", "repeat", args({"s.vdb", "-o", "a.exr", "--repeat", "3", "--verbose", "--depth", "--normals"}));
     put("fuzz_options_inspect", "check", args({"a.vdb", "b.vdb", "--check", "--json"}));
     put("fuzz_options_inspect", "slice", args({"a.vdb", "--slice", "normal_level_2:z:90", "-o", "s.png"}));
     std::remove((tmp + "/s.vdb").c_str());

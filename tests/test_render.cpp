@@ -610,11 +610,22 @@ TEST(Layers, DepthAndNormalPlanesExistOnlyWhenAskedForAndChangeNoOtherPixel)
             const std::string what = shading::modelName(model) + (preshade ? " --preshade" : "");
             EXPECT_EQ(a.rgba, b.rgba) << what;
             EXPECT_GT(coverage(a), 0.05) << what;
-            EXPECT_EQ(a.depth.size(), a.rgba.size() / 4) << what;
-            EXPECT_EQ(a.normal.size(), a.rgba.size() / 4 * 3) << what;
+            ASSERT_EQ(a.depth.size(), a.rgba.size() / 4) << what;
+            ASSERT_EQ(a.normal.size(), a.rgba.size() / 4 * 3) << what;
             EXPECT_GT(*std::max_element(a.depth.begin(), a.depth.end()), 0.0f) << what;
+            if (model != shading::Model::None) { // unlit samples have no normal (the N plane stays 0)
+                EXPECT_GT(*std::max_element(a.normal.begin(), a.normal.end()), 0.5f) << what;
+            }
             EXPECT_TRUE(b.depth.empty()) << what;
             EXPECT_TRUE(b.normal.empty()) << what;
+            // either plane alone holds the bits it holds beside the other
+            render::RenderOptions depthOnly = all, normalOnly = all;
+            depthOnly.normalLayer = false;
+            normalOnly.depthLayer = false;
+            const auto d = renderStack(s, depthOnly, smallCamera(96)), n = renderStack(s, normalOnly, smallCamera(96));
+            EXPECT_EQ(d.depth, a.depth) << what;
+            EXPECT_EQ(n.normal, a.normal) << what;
+            EXPECT_TRUE(d.normal.empty() && n.depth.empty()) << what;
             // a writer asked for a plane the image lacks refuses, and writes nothing
             const std::string out = tst::tempDir("layers") + "/bare.exr";
             image::ExrOptions eo;
@@ -715,6 +726,47 @@ TEST(Preshade, AVoxelsPairGivesTheExactShadeOfItsNormalsAtAnyFalloff)
         }
     EXPECT_LT(worst, 1e-5);
     EXPECT_GT(spread, 100.0) << "the scale terms' part was not zero: the falloff had something to fade";
+}
+
+TEST(Preshade, FourVoxelsInLanesGetTheBitsOfTheOneVoxelFormula)
+{
+    // VoxelExaggerated::four shades 4 records at once (pre-shading's batched misses): lane j must
+    // hold the bits of the scalar formula on record j alone (shadingNormal, exaggeratedTerms and
+    // the sums in fromGradients' order), for 4 different records, one of them a zero gradient
+    const auto s = prepStack(grids::sample(grids::sphere(), {16, 16, 16}), 4);
+    render::RenderOptions ro;
+    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
+    std::mt19937 rng(11);
+    std::normal_distribution<float> g(0.0f, 1.0f);
+    int differing = 0;
+    for (bool unitLight : {false, true})
+        for (int trial = 0; trial < 500; ++trial) {
+            shading::Params p = ro.shade;
+            p.levels = 4;
+            p.normalizeLight = unitLight;
+            const render::detail::FrameContext f{scene, ro, p, glm::normalize(glm::vec3(g(rng), g(rng), g(rng)))};
+            const render::detail::VoxelExaggerated<4> voxel(f);
+            openvdb::Vec3s recs[4][4];
+            for (int j = 0; j < 4; ++j)
+                for (int i = 0; i < 4; ++i)
+                    recs[j][i] = j == 3 && trial % 5 == 0 ? openvdb::Vec3s(0.0f) : openvdb::Vec3s(g(rng), g(rng), g(rng));
+            const openvdb::Vec3s* ptrs[4] = {recs[0], recs[1], recs[2], recs[3]};
+            float S[4], D[4];
+            voxel.four(ptrs, S, D);
+            for (int j = 0; j < 4; ++j) {
+                glm::vec3 n[4];
+                float c[4];
+                for (int i = 0; i < 4; ++i) n[i] = render::detail::shadingNormal(recs[j][i]);
+                shading::exaggeratedTerms(n, f.light, p, c, 4);
+                float detail = 0.0f;
+                for (int i = 0; i < 3; ++i) detail += voxel.coef[i] * c[i];
+                const float ref = voxel.offset + detail + voxel.coef[3] * c[3];
+                EXPECT_EQ(S[j], ref) << "lane " << j << ", trial " << trial;
+                EXPECT_EQ(D[j], detail) << "lane " << j << ", trial " << trial;
+                if (j > 0 && S[j] != S[0]) ++differing;
+            }
+        }
+    EXPECT_GT(differing, 2000) << "the lanes held different records";
 }
 
 namespace {

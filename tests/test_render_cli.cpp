@@ -375,15 +375,22 @@ TEST(RenderCli, RepeatedRendersWriteTheSameImageAndReportBothTimes)
     // --repeat renders one frame N times in one process (a renderer's later frames, as VTK's are
     // timed): the image written is the one a single render writes, and --verbose reports the
     // first render apart from the median of the others
-    const std::string one = dir() + "/rep1.exr", five = dir() + "/rep5.exr";
-    std::string log;
-    ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + one + " --res 40,32 --float --quiet", &log), 0) << log;
-    ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + five + " --res 40,32 --float --verbose --repeat 5", &log), 0) << log;
-    EXPECT_NE(log.find("first "), std::string::npos) << log;
-    EXPECT_NE(log.find("the median of the other 4"), std::string::npos) << log;
-    const auto a = image::readExr(one), b = image::readExr(five);
-    ASSERT_EQ(a.pixels.size(), b.pixels.size());
-    EXPECT_EQ(a.pixels, b.pixels);
-    EXPECT_GT(*std::max_element(a.pixels.begin(), a.pixels.end()), 0.0f) << "something was rendered";
+    // (pre-shading too: each render is a frame of its own, with its own stamp for the voxel shades)
+    for (const std::string mode : {"", " --preshade --depth --normals"}) {
+        const std::string one = dir() + "/rep1.exr", five = dir() + "/rep5.exr";
+        std::string log;
+        ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + one + " --res 40,32 --float --quiet" + mode, &log), 0) << log;
+        ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + five + " --res 40,32 --float --verbose --repeat 5" + mode,
+                           &log), 0) << log;
+        // a "first" line and a "render" line, each with its time: 5 renders ran
+        EXPECT_NE(log.find("\n  first "), std::string::npos) << log;
+        EXPECT_NE(log.find("(the first of 5 renders; render: the median of the other 4)"), std::string::npos) << log;
+        EXPECT_NE(log.find("\n  render "), std::string::npos) << log;
+        const auto a = image::readExr(one), b = image::readExr(five);
+        ASSERT_EQ(a.pixels.size(), b.pixels.size()) << mode;
+        EXPECT_EQ(a.channels, b.channels) << mode;
+        EXPECT_EQ(a.pixels, b.pixels) << mode;
+        EXPECT_GT(*std::max_element(a.pixels.begin(), a.pixels.end()), 0.0f) << "something was rendered" << mode;
+    }
     expectFailure(stackFile() + " --repeat 0", dir() + "/rep0.exr", "--repeat", 2);
 }

@@ -2,7 +2,7 @@
 // statistics read. Plain data; no dependency on the renderer.
 // Contract: W x H pixels in row-major order, row 0 at the top; rgba 4 floats a pixel, depth 1,
 // normal 3, albedo 3, terms termCount planes of W*H*3; a plane the renderer was not asked for
-// (depth, normal, the terms) is empty.
+// (depth, normal, albedo and the terms) is empty.
 #pragma once
 #include <vector>
 

@@ -80,7 +80,8 @@ void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
     const int nc = int(names.size());
     const size_t n = size_t(img.width) * img.height;
     // a layer asked for that the renderer did not fill (RenderOptions::depthLayer, normalLayer)
-    if (img.rgba.size() != n * 4 || (o.depth && img.depth.size() != n) || (o.normal && img.normal.size() != n * 3))
+    if (img.rgba.size() != n * 4 || (o.depth && img.depth.size() != n) || (o.normal && img.normal.size() != n * 3) ||
+        (img.termCount > 0 && (img.albedo.size() != n * 3 || img.terms.size() != n * 3 * size_t(img.termCount))))
         throw Error("internal: writeExr " + path + ": the image lacks a layer it is asked to write");
     // one plane per channel: OpenEXR reads each through its own slice
     std::vector<float> planes(n * nc);

@@ -233,8 +233,10 @@ struct VoxelExaggerated {
         S = s4[0];
         D = d4[0];
     }
-    /// The pairs of 4 records at once, lane j from recs[j], with operator()'s operations in
-    /// 4-float lanes (common/lanes.h: each lane gets the bits of the one-voxel formula).
+    /// The pairs of 4 records at once, lane j from recs[j]: each lane's normals by shadingNormal's
+    /// operations and its terms by exaggeratedTerms' (the same template body), summed in the
+    /// order of ShadeExaggerated::fromGradients, in 4-float lanes (common/lanes.h: each lane gets
+    /// the bits of the scalar formulas).
     EXSHADE_ALWAYS_INLINE void four(const Vec3s* const recs[4], float S[4], float D[4]) const
     {
         using lanes::F4;

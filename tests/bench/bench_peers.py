@@ -74,7 +74,7 @@ def exshade(stack, args, tf=None, out="peer.exr"):
     if tf:
         cmd += ["--tf", tf]
     t = run(cmd)
-    return {"render": number(r"render\s+([\d.]+) s", t), "first": number(r"first\s+([\d.]+) s", t),
+    return {"render": number(r"(?m)^\s+render\s+([\d.]+) s", t), "first": number(r"(?m)^\s+first\s+([\d.]+) s", t),
             "build": number(r"build\s+([\d.]+) s", t),
             "samples": number(r"([\d.]+) M samples", t), "shaded": number(r"\(([\d.]+) M shaded\)", t)}
 
@@ -175,10 +175,11 @@ def main():
                 print("| %s | %s | %.4f | %.3f | %s | %.4f | %.4f | %.2f | <= %.1f: %s | %.2f (%.2f) |" % (
                     name, "shaded" if vmode == "on" else "unshaded", vf, v1, m, ef, eb, ratio, targets[m],
                     "met" if ratio <= targets[m] else "not met", med((g, "ex", m), "samples"), med((g, "ex", m), "shaded")))
-    print("\n| ground | vdb_render frame s (shadow rays) | exshade exaggerated frame s | exshade / vdb_render |")
+    # vdb_render renders one frame a process: against exshade's first render, cold against cold
+    print("\n| ground | vdb_render frame s (shadow rays) | exshade exaggerated first render s | exshade / vdb_render |")
     print("|---|---|---|---|")
     for g, (name, _, _, _) in enumerate(grounds):
-        vf, ef = med((g, "vdb_render"), "frame"), med((g, "ex", "exaggerated"), "render")
+        vf, ef = med((g, "vdb_render"), "frame"), med((g, "ex", "exaggerated"), "first")
         print("| %s | %.4f | %.4f | %.2f |" % (name, vf, ef, ef / vf))
     # pre-shading's error: the last round's pre-shaded image against its exact one, each ground
     # (oiiotool --diff over all 512x512 pixels and channels, the clear background included; the

@@ -160,7 +160,7 @@ cli::CommandLine commandLine(Cli& c)
     cl.text("--grid", "NAME", "plain .vdb input (not a stack): the float grid", c.grid, "the first");
     cl.option("--repeat", "N", "render each frame N times in this process and write the last (benchmarking: with "
                                "--verbose, render is the median of the renders after the first, as a renderer's later "
-                               "frames are timed, and first is the first, which also faults in its image's memory)",
+                               "frames are timed, and first is the first, which in a fresh process also faults in its image's memory)",
               [&c](const std::string& v) { c.repeat = int(parseInt("--repeat", v, 1, 1000)); });
     cl.flag("--verbose", "print load, build, render and write times and samples per second", c.verbose);
     cl.flag("--quiet", "print nothing but errors", c.quiet);
@@ -228,7 +228,7 @@ int main(int argc, char** argv)
         const ThreadLimit threads(cli.threads);
         requireDirectoryFor(cli.output);
         if (!cli.preview.empty()) requireDirectoryFor(cli.preview);
-        {   // resource bound, before any work: the float RGBA, depth and normal buffers, and a copy to write
+        {   // resource bound, before any work: the float RGBA, depth and normal buffers (at most), and a copy to write
             const double need = double(cli.camera.width) * double(cli.camera.height) * 32.0 * 2.0;
             const double limit = double(io::memoryLimitBytes());
             if (need > limit)
@@ -292,6 +292,7 @@ int main(int argc, char** argv)
             std::vector<double> later; // the renders after the first (--repeat)
             double firstSeconds = 0.0;
             for (int r = 0; r < cli.repeat; ++r) {
+                img = render::Image{}; // freed first: a repeat reuses its pages rather than faulting in fresh ones
                 img = render::render(scene, camera, cli.render, &rs);
                 if (r == 0) firstSeconds = rs.seconds;
                 else later.push_back(rs.seconds);
