@@ -690,25 +690,42 @@ TEST(Preshade, OnlyTheColourDiffersFromTheExactPathAndItConvergesToItAsTheVoxels
         }
 }
 
+namespace {
+
+/// Calls body(f, p, voxel, trial) for `trials` random lights (drawn from rng) with each of the two
+/// light projections: frames of 4-level exaggerated shading on a small sphere's scene, with the
+/// voxel pre-shader each builds.
+template<class Body>
+void forEachVoxelFrame(int trials, std::mt19937& rng, Body&& body)
+{
+    const auto s = prepStack(grids::sample(grids::sphere(), {16, 16, 16}), 4);
+    render::RenderOptions ro;
+    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
+    std::normal_distribution<float> g(0.0f, 1.0f);
+    for (bool unitLight : {false, true})
+        for (int trial = 0; trial < trials; ++trial) {
+            shading::Params p = ro.shade;
+            p.levels = 4;
+            p.normalizeLight = unitLight;
+            const render::detail::FrameContext f{scene, ro, p, glm::normalize(glm::vec3(g(rng), g(rng), g(rng)))};
+            const render::detail::VoxelExaggerated<4> voxel(f);
+            body(f, p, voxel, trial);
+        }
+}
+
+} // namespace
+
 TEST(Preshade, AVoxelsPairGivesTheExactShadeOfItsNormalsAtAnyFalloff)
 {
     // clamp(S - (1 - f) D) of one voxel's pair against shading::exaggerated at detail scale f,
     // the exact path's formula, on random normals, lights and falloffs, both light projections
-    const auto s = prepStack(grids::sample(grids::sphere(), {16, 16, 16}), 4);
-    render::RenderOptions ro;
-    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
     std::mt19937 rng(7);
     std::normal_distribution<float> g(0.0f, 1.0f);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     auto unit = [&] { return glm::normalize(glm::vec3(g(rng), g(rng), g(rng))); };
     double worst = 0, spread = 0;
-    for (bool unitLight : {false, true})
-        for (int trial = 0; trial < 2000; ++trial) {
-            shading::Params p = ro.shade;
-            p.levels = 4;
-            p.normalizeLight = unitLight;
-            const render::detail::FrameContext f{scene, ro, p, unit()};
-            const render::detail::VoxelExaggerated<4> voxel(f);
+    forEachVoxelFrame(2000, rng, [&](const render::detail::FrameContext& f, const shading::Params& p,
+                                     const render::detail::VoxelExaggerated<4>& voxel, int) {
             glm::vec3 n[4];
             openvdb::Vec3s rec[4];
             for (int i = 0; i < 4; ++i) {
@@ -723,7 +740,7 @@ TEST(Preshade, AVoxelsPairGivesTheExactShadeOfItsNormalsAtAnyFalloff)
             const float exact = shading::exaggerated(n, f.light, p, fall);
             worst = std::max(worst, double(std::fabs(pre - exact)));
             spread += std::fabs(D);
-        }
+        });
     EXPECT_LT(worst, 1e-5);
     EXPECT_GT(spread, 100.0) << "the scale terms' part was not zero: the falloff had something to fade";
 }
@@ -733,19 +750,11 @@ TEST(Preshade, FourVoxelsInLanesGetTheBitsOfTheOneVoxelFormula)
     // VoxelExaggerated::four shades 4 records at once (pre-shading's batched misses): lane j must
     // hold the bits of the scalar formula on record j alone (shadingNormal, exaggeratedTerms and
     // the sums in fromGradients' order), for 4 different records, one of them a zero gradient
-    const auto s = prepStack(grids::sample(grids::sphere(), {16, 16, 16}), 4);
-    render::RenderOptions ro;
-    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
     std::mt19937 rng(11);
     std::normal_distribution<float> g(0.0f, 1.0f);
     int differing = 0;
-    for (bool unitLight : {false, true})
-        for (int trial = 0; trial < 500; ++trial) {
-            shading::Params p = ro.shade;
-            p.levels = 4;
-            p.normalizeLight = unitLight;
-            const render::detail::FrameContext f{scene, ro, p, glm::normalize(glm::vec3(g(rng), g(rng), g(rng)))};
-            const render::detail::VoxelExaggerated<4> voxel(f);
+    forEachVoxelFrame(500, rng, [&](const render::detail::FrameContext& f, const shading::Params& p,
+                                    const render::detail::VoxelExaggerated<4>& voxel, int trial) {
             openvdb::Vec3s recs[4][4];
             for (int j = 0; j < 4; ++j)
                 for (int i = 0; i < 4; ++i)
@@ -765,7 +774,7 @@ TEST(Preshade, FourVoxelsInLanesGetTheBitsOfTheOneVoxelFormula)
                 EXPECT_EQ(D[j], detail) << "lane " << j << ", trial " << trial;
                 if (j > 0 && S[j] != S[0]) ++differing;
             }
-        }
+        });
     EXPECT_GT(differing, 2000) << "the lanes held different records";
 }
 

@@ -33,16 +33,33 @@ EXSHADE_ALWAYS_INLINE glm::vec3 shadingNormal(const Vec3s& g) // per shaded samp
     return glm::vec3(g[0] * inv, g[1] * inv, g[2] * inv);
 }
 
-/// shadingNormal of 4 gradients at once, given by component (g[a] lane j: component a of
-/// gradient j), with its operations in the same order (common/lanes.h: each lane gets
+/// shadingNormal of the L levels of 4 gradient records at once: n[i] lane j is level i of
+/// records[j], with shadingNormal's operations in the same order (common/lanes.h: each lane gets
 /// shadingNormal's bits).
-EXSHADE_ALWAYS_INLINE void shadingNormal4(const lanes::F4 g[3], lanes::F4 n[3])
+template<int L>
+EXSHADE_ALWAYS_INLINE void shadingNormals4(const Vec3s* const records[4], lanes::F4 (*n)[3])
 {
     using lanes::F4;
-    const F4 len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-    const lanes::I4 some = len2 > lanes::splat(1e-12f);
-    const F4 inv = lanes::splat(-1.0f) / lanes::sqrt(len2);
-    for (int a = 0; a < 3; ++a) n[a] = lanes::select(some, g[a] * inv, lanes::splat(0.0f));
+    for (int i = 0; i < L; ++i) {
+        F4 g[3];
+        for (int a = 0; a < 3; ++a) g[a] = F4{records[0][i][a], records[1][i][a], records[2][i][a], records[3][i][a]};
+        const F4 len2 = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+        const lanes::I4 some = len2 > lanes::splat(1e-12f);
+        const F4 inv = lanes::splat(-1.0f) / lanes::sqrt(len2);
+        for (int a = 0; a < 3; ++a) n[i][a] = lanes::select(some, g[a] * inv, lanes::splat(0.0f));
+    }
+}
+
+/// The affine combination of L terms c in 4 lanes, in ShadeExaggerated::fromGradients' order:
+/// detail = sum of the scale terms' coef_i c_i, and the returned offset + detail + coef_b c_b
+/// (before any clamp).
+template<int L>
+EXSHADE_ALWAYS_INLINE lanes::F4 exaggeratedSum4(const lanes::F4* c, const float* coef, float offset, lanes::F4& detail)
+{
+    using lanes::splat;
+    detail = splat(0.0f);
+    for (int i = 0; i + 1 < L; ++i) detail += splat(coef[i]) * c[i];
+    return splat(offset) + detail + splat(coef[L - 1]) * c[L - 1];
 }
 
 /// Where the marcher found a sample: the DensityBricks brick of the walk's leaf (-1: none) and
@@ -181,22 +198,17 @@ struct ShadeExaggerated {
         using lanes::splat;
         for (int j = mCount; j < kBatch; ++j) // idle lanes: zero gradients, zero normals, unused
             for (int i = 0; i < L; ++i) mG[j][i] = Vec3s(0.0f);
-        const F4 zero = splat(0.0f);
+        const Vec3s* const lanesG[kBatch] = {mG[0], mG[1], mG[2], mG[3]};
         F4 n[L][3];
-        for (int i = 0; i < L; ++i) {
-            F4 g[3];
-            for (int a = 0; a < 3; ++a) g[a] = F4{mG[0][i][a], mG[1][i][a], mG[2][i][a], mG[3][i][a]};
-            shadingNormal4(g, n[i]);
-        }
+        shadingNormals4<L>(lanesG, n);
         F4 c[L];
         shading::exaggeratedTermsOf<lanes::F4>(n, light, params, c, L);
         if (focus) {
             const F4 f{mF[0], mF[1], mF[2], mF[3]};
             for (int i = 0; i + 1 < L; ++i) c[i] *= f;
         }
-        F4 detail = zero;
-        for (int i = 0; i + 1 < L; ++i) detail += splat(coef[i]) * c[i];
-        const F4 shade = lanes::clamp(splat(offset) + detail + splat(coef[L - 1]) * c[L - 1], splat(params.ambient), splat(1.0f));
+        F4 detail;
+        const F4 shade = lanes::clamp(exaggeratedSum4<L>(c, coef, offset, detail), splat(params.ambient), splat(1.0f));
         for (int j = 0; j < mCount; ++j) {
             s[j] = shade[j];
             n0[j] = glm::vec3(n[0][0][j], n[0][1][j], n[0][2][j]);
@@ -234,24 +246,18 @@ struct VoxelExaggerated {
         D = d4[0];
     }
     /// The pairs of 4 records at once, lane j from recs[j]: each lane's normals by shadingNormal's
-    /// operations and its terms by exaggeratedTerms' (the same template body), summed in the
-    /// order of ShadeExaggerated::fromGradients, in 4-float lanes (common/lanes.h: each lane gets
+    /// operations (shadingNormals4) and its terms by exaggeratedTerms' (the same template body),
+    /// summed by exaggeratedSum4, in 4-float lanes (common/lanes.h: each lane gets
     /// the bits of the scalar formulas).
     EXSHADE_ALWAYS_INLINE void four(const Vec3s* const recs[4], float S[4], float D[4]) const
     {
         using lanes::F4;
-        using lanes::splat;
         F4 n[L][3];
-        for (int i = 0; i < L; ++i) {
-            F4 g[3];
-            for (int a = 0; a < 3; ++a) g[a] = F4{recs[0][i][a], recs[1][i][a], recs[2][i][a], recs[3][i][a]};
-            shadingNormal4(g, n[i]);
-        }
+        shadingNormals4<L>(recs, n);
         F4 c[L];
         shading::exaggeratedTermsOf<F4>(n, light, params, c, L);
-        F4 detail = splat(0.0f);
-        for (int i = 0; i + 1 < L; ++i) detail += splat(coef[i]) * c[i];
-        const F4 s = splat(offset) + detail + splat(coef[L - 1]) * c[L - 1];
+        F4 detail;
+        const F4 s = exaggeratedSum4<L>(c, coef, offset, detail);
         std::memcpy(S, &s, sizeof s);
         std::memcpy(D, &detail, sizeof detail);
     }

@@ -102,6 +102,7 @@ template<class T>
 EXSHADE_ALWAYS_INLINE void exaggeratedTermsOf(const T (*n)[3], const glm::vec3& l, const Params& p, T* c, int levels)
 {
     using lanes::splatAs;
+    if (levels < 1) return; // no term (a caller's count known at compile time drops the test)
     // read once: c may alias p as far as the compiler knows, which would reload them per term
     const T a = splatAs(p.exaggeration, T()), ab = splatAs(p.baseExaggeration, T());
     const T lx = splatAs(l.x, T()), ly = splatAs(l.y, T()), lz = splatAs(l.z, T());
