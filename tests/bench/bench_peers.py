@@ -18,7 +18,7 @@ first frame built the gradient and min-max structures; exshade: `--repeat 6`, af
 build and a first render). "with build": both inside (VTK: its first frame, which also opens the
 window; exshade: scene build + its first render, which also faults in the image's memory).
 Prints a markdown report. EXSHADE_BENCH_REPEATS sets the interleaved rounds (default 7)."""
-import gzip, os, re, shutil, struct, subprocess, sys, tempfile, json
+import gzip, os, re, resource, shutil, struct, subprocess, sys, tempfile, time, json
 sys.path.insert(0, os.path.dirname(__file__))
 from common import *
 
@@ -90,9 +90,14 @@ OPACITY_GRID = os.path.join(ROOT, "build", "tests", "opacity_grid")
 
 
 def vdb_render(grid, cam):
+    # vdb_render prints no thread count: its process's CPU time over its wall time says how many
+    # cores it kept busy (the reading included, on one thread)
+    r0, w0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.monotonic()
     t = run(["vdb_render", grid, os.path.join(WORK, "peer-vdb_render.png"), "-res", "512x512", "-step", "0.5", "-cpus", "0",
              "-absorb", "0.1,0.1,0.1", "-scatter", "0.9,0.9,0.9", "-v"] + cam)
-    return {"frame": float(re.findall(r"completed in ([\d.]+) sec", t)[-1])}
+    r1, w1 = resource.getrusage(resource.RUSAGE_CHILDREN), time.monotonic()
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    return {"frame": float(re.findall(r"completed in ([\d.]+) sec", t)[-1]), "cores": cpu / (w1 - w0)}
 
 
 def main():
@@ -181,6 +186,9 @@ def main():
     for g, (name, _, _, _) in enumerate(grounds):
         vf, ef = med((g, "vdb_render"), "frame"), med((g, "ex", "exaggerated"), "first")
         print("| %s | %.4f | %.4f | %.2f |" % (name, vf, ef, ef / vf))
+    print("\nvdb_render (`-cpus 0`: all) prints no thread count; its processes used %s CPU-seconds a wall-second "
+          "(median; the grid's reading, on one thread, included)." %
+          " and ".join("%.2f" % med((g, "vdb_render"), "cores") for g in range(len(grounds))))
     # pre-shading's error: the last round's pre-shaded image against its exact one, each ground
     # (oiiotool --diff over all 512x512 pixels and channels, the clear background included; the
     # EXR values are halves)
