@@ -171,6 +171,48 @@ TEST(Step, HalvingTheStepChangesTheImageLessEachTime)
     EXPECT_GT(coverage(imgs.back()), 0.2);
 }
 
+TEST(Termination, AnEarlyStopLeavesOutAtMostOneMinusItsOpacityAndChangesNoRayItDidNotStop)
+{
+    // a translucent ramp, so rays build opacity over many samples: a ray stopped at opacity
+    // A >= a leaves out what lies behind, weighted by 1 - A <= 1 - a (colour times shade <= 1
+    // here); the sums it made are a prefix of the unstopped ray's, so nothing is ever larger,
+    // and a ray that never reached a is the unstopped ray, bit for bit
+    const auto s = prepStack(grids::sample(grids::sphere(0.7, 0.3), {64, 64, 64}), 4);
+    const render::TransferFunction tf({{0.0, 1, 0.8, 0.6, 0.0f}, {0.5, 1, 1, 1, 0.15f}, {1.0, 1, 1, 1, 0.15f}},
+                                      "translucent");
+    for (auto model : {shading::Model::Exaggerated, shading::Model::Lit, shading::Model::None}) {
+        render::RenderOptions full;
+        full.model = model;
+        full.termination = 1.0;
+        render::RenderStats sfull;
+        const auto ref = renderStack(s, full, smallCamera(96), &tf, &sfull);
+        uint64_t lastSamples = sfull.samples;
+        for (double a : {0.998, 0.99, 0.9, 0.6}) {
+            SCOPED_TRACE(shading::modelName(model) + " termination " + std::to_string(a));
+            render::RenderOptions ro = full;
+            ro.termination = a;
+            render::RenderStats st;
+            const auto img = renderStack(s, ro, smallCamera(96), &tf, &st);
+            size_t stopped = 0;
+            for (size_t p = 0; p < img.rgba.size() / 4; ++p) {
+                const float A = img.rgba[p * 4 + 3];
+                if (A >= a) ++stopped;
+                for (int ch = 0; ch < 4; ++ch) {
+                    const float e = img.rgba[p * 4 + ch], f = ref.rgba[p * 4 + ch];
+                    if (A < a) {
+                        ASSERT_EQ(e, f) << "pixel " << p << ": a ray that was not stopped";
+                    }
+                    ASSERT_LE(e, f) << "pixel " << p;
+                    ASSERT_LE(f - e, (1.0 - a) * (1.0 + 1e-5) + 1e-6) << "pixel " << p << " channel " << ch;
+                }
+            }
+            EXPECT_GT(stopped, img.rgba.size() / 4 / 20) << "the threshold must stop rays for the test to mean anything";
+            EXPECT_LT(st.samples, lastSamples) << "a lower threshold marches fewer samples";
+            lastSamples = st.samples;
+        }
+    }
+}
+
 TEST(Lighting, ASphereIsBrightestWhereNDotLIsLargestAndSymmetricAboutTheLightPlane)
 {
     const auto s = prepStack(grids::sample(grids::sphere(0.6, 0.08), {80, 80, 80}), 2);

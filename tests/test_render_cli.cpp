@@ -153,6 +153,19 @@ TEST(RenderCli, ABadResolutionIsBadUsage)
     expectFailure(stackFile() + " --res 99999,10", dir() + "/res.exr", "--res", 2);
 }
 
+TEST(RenderCli, ATerminationOutsideItsRangeIsBadUsage)
+{
+    for (const char* bad : {"0.5", "0", "1.01", "nan", "-inf", "x"}) {
+        SCOPED_TRACE(bad);
+        expectFailure(stackFile() + " --termination " + bad, dir() + "/term.exr", "--termination", 2);
+    }
+    std::string log;
+    const std::string out = dir() + "/term1.exr";
+    ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + out + " --res 16,16 --termination 1", &log), 0)
+        << log;
+    EXPECT_EQ(image::readExr(out).attributes.at("termination"), std::to_string(1.0));
+}
+
 TEST(RenderCli, AnUnwritableOutputFails)
 {
     expectFailure(stackFile(), dir() + "/no/such/dir/x.exr", "x.exr");

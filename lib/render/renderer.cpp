@@ -24,7 +24,7 @@ void RenderOptions::validate() const
         throw UsageError("--focus-radius must be >= 0 (0: a quarter of the scene's diagonal)");
     if (focus && !(std::isfinite((*focus).x) && std::isfinite((*focus).y) && std::isfinite((*focus).z)))
         throw UsageError("--focus must be a finite point");
-    if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("termination must be in (0.5, 1]");
+    if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("--termination must be in (0.5, 1]");
     // (lit reads one level: blending its voxels' shades measured no faster than shading the blend)
     if (preshade && model != shading::Model::Exaggerated)
         throw UsageError("--preshade applies to exaggerated shading, not " + shading::modelName(model));

@@ -7,6 +7,7 @@
 // Usage: bench_frame STACK.vdb TF SHADING THREADS ROUNDS [vtk|default]
 //   TF: a transfer function argument (a preset name or a JSON file); SHADING: none, lit, toon or
 //   exaggerated, or exaggerated+preshade (--preshade); vtk: VTK's camera of bench_peers.py (default: exshade's framing).
+//   EXSHADE_TERMINATION (optional): the early-termination opacity (--termination; default exshade-render's).
 #include "tests/bench/vtk_ground.h"
 #include "render/renderer.h"
 #include "stack/stack_file.h"
@@ -42,6 +43,7 @@ int main(int argc, char** argv)
         ro.model = shading::parseModel(preshade ? shading.substr(0, shading.size() - pre.size()) : shading);
         ro.preshade = preshade;
         ro.step = 0.5;
+        if (const char* e = std::getenv("EXSHADE_TERMINATION")) ro.termination = std::atof(e); // validated by Scene
         ro.depthLayer = ro.normalLayer = false; // exshade-render without --depth and --normals
         ro.shade.levels = int(st->levels.size());
         ro.shade.weights = shading::schemeWeights(shading::WeightScheme::Sigma, st->info.levelSigmas, ro.shade.levels);

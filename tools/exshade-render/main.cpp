@@ -110,6 +110,10 @@ cli::CommandLine commandLine(Cli& c)
     cl.section("marching");
     cl.number("--step", "S", "sample spacing in voxels", r.step, 0.01, 16);
     cl.flag("--no-skip", "march every sample (no empty-space skipping)", [&r] { r.skip = false; });
+    cl.number("--termination", "A", "early ray termination: a ray stops once its opacity reaches A, in (0.5, 1] (1: "
+                                    "only where it is fully opaque; what it leaves out is at most 1 - A of a pixel; "
+                                    "VTK's CPU ray caster stops at 0.9922)",
+              r.termination, 0.5, 1.0);
     cl.number("--threads", "N", "worker threads, 0 = all cores", c.threads, 0, 1024);
 
     cl.section("camera");
@@ -307,6 +311,7 @@ int main(int argc, char** argv)
             exr.attributes["shading"] = shading::modelName(cli.render.model);
             exr.attributes["transferFunction"] = tf.name();
             exr.attributes["step"] = std::to_string(cli.render.step);
+            exr.attributes["termination"] = std::to_string(cli.render.termination);
             exr.attributes["exaggeration"] = std::to_string(sp.exaggeration);
             exr.attributes["levels"] = std::to_string(sp.levels);
             if (cli.render.model == shading::Model::Lit || cli.render.model == shading::Model::Toon)
