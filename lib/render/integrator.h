@@ -55,30 +55,57 @@ inline int64_t ceilToInt(double x)
     return double(k) < x ? k + 1 : k;
 }
 
-/// The lattice span of the ray o + t d (index space), step dt: ka, the first lattice index in
-/// `indexBox` (the lattice's anchor), and [k0, k1] to march; false when there is none. Without
-/// `marchBox`, [k0, k1] is the index box's [ka, kb]. With it, the span is cut to the march box,
-/// widened by the lattice's largest drift from the double ray ((kb - ka + 1) 2^-25 voxel,
-/// render/lattice.h) and by a step at each end, so that it keeps every k in [ka, kb] whose
-/// lattice point lies in the march box: skipping drops only points outside it.
-inline bool raySpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, const BBoxd* marchBox,
-                    int64_t& ka, int64_t& k0, int64_t& k1)
+/// raySpan's first stage: ka, the first lattice index of the ray o + t d (step dt) in
+/// `indexBox` (the lattice's anchor), and [k0, k1] = [ka, kb], its lattice indices in the box;
+/// false when there is none.
+inline bool anchorSpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, int64_t& ka, int64_t& k0,
+                       int64_t& k1)
 {
     double t0, t1;
     if (!clipRay(o, d, indexBox, t0, t1)) return false;
     ka = ceilToInt(t0 / dt);
     k0 = ka;
     k1 = floorToInt(t1 / dt);
-    if (k1 < k0) return false;
-    if (marchBox) {
-        const double drift = double(k1 - ka + 2) / RayLattice::kOne + 1e-6; // twice the bound, and double rounding
-        const BBoxd wide(marchBox->min() - Vec3d(drift), marchBox->max() + Vec3d(drift));
-        double s0, s1;
-        if (!clipRay(o, d, wide, s0, s1)) return false;
-        k0 = std::max(k0, ceilToInt(s0 / dt) - 1);
-        k1 = std::min(k1, floorToInt(s1 / dt) + 1);
-    }
     return k1 >= k0;
+}
+
+/// raySpan's second stage: [k0, k1] (anchorSpan's, anchored at ka) cut to `marchBox`, widened by
+/// the lattice's largest drift from the double ray ((kb - ka + 1) 2^-25 voxel, render/lattice.h)
+/// and by a step at each end, so that it keeps every k whose lattice point lies in the march box.
+/// The slabs are cut by multiplying with reciprocals (within a few ulps of dividing: far inside
+/// the step's margin), so a ray pays 4 divisions here instead of 8. False when nothing is left.
+inline bool cutSpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& marchBox, int64_t ka, int64_t& k0,
+                    int64_t& k1)
+{
+    const double drift = double(k1 - ka + 2) / RayLattice::kOne + 1e-6; // twice the bound, and double rounding
+    double s0 = 0.0, s1 = INFINITY;
+    for (int a = 0; a < 3; ++a) {
+        const double lo = marchBox.min()[a] - drift, hi = marchBox.max()[a] + drift;
+        if (std::fabs(d[a]) < 1e-300) { // parallel to the slab
+            if (o[a] < lo || o[a] > hi) return false;
+            continue;
+        }
+        const double inv = 1.0 / d[a];
+        const double ta = (lo - o[a]) * inv, tb = (hi - o[a]) * inv;
+        s0 = std::max(s0, std::min(ta, tb));
+        s1 = std::min(s1, std::max(ta, tb));
+    }
+    if (!(s1 >= s0)) return false;
+    const double invDt = 1.0 / dt;
+    k0 = std::max(k0, ceilToInt(s0 * invDt) - 1);
+    k1 = std::min(k1, floorToInt(s1 * invDt) + 1);
+    return k1 >= k0;
+}
+
+/// The lattice span of the ray o + t d (index space), step dt: ka, the first lattice index in
+/// `indexBox` (the lattice's anchor), and [k0, k1] to march; false when there is none. Without
+/// `marchBox`, [k0, k1] is the index box's [ka, kb] (anchorSpan); with it, that span cut to the
+/// march box with a margin (cutSpan), so skipping drops only points outside the march box.
+inline bool raySpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, const BBoxd* marchBox,
+                    int64_t& ka, int64_t& k0, int64_t& k1)
+{
+    if (!anchorSpan(o, d, dt, indexBox, ka, k0, k1)) return false;
+    return !marchBox || cutSpan(o, d, dt, *marchBox, ka, k0, k1);
 }
 
 struct TileStats {
@@ -116,30 +143,52 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const int nterms = Layers ? shade.termCount() : 0;
     LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap());
     float terms[shading::kMaxLevels];
-    // a tile row's rays are set up first, then marched: the set-up of one ray (camera ray, map to
-    // index space, clip, lattice: a chain of divisions and a square root) does not depend on
-    // another's, so the processor overlaps a row's set-ups instead of waiting out each one
+    // a tile row's rays are set up first, stage by stage over the row's pixels, then marched:
+    // one ray's set-up (camera ray, map to index space, two clips, lattice) is a chain of about
+    // 16 divisions and a square root, and staging lets the processor overlap the row's chains
+    // instead of waiting out each one (the formulas are raySpan's, so the spans are its spans)
     struct RaySetup {
         Vec3d ow, dw;
         RayLattice lattice;
         int64_t k0, k1;
         int px;
     };
-    std::vector<RaySetup> row(size_t(std::max(tile, 1)));
+    const size_t rowMax = size_t(std::max(tile, 1));
+    std::vector<RaySetup> row(rowMax);
+    std::vector<Vec3d> rowO(rowMax), rowD(rowMax), rowOi(rowMax), rowDi(rowMax);
+    std::vector<int64_t> rowKa(rowMax), rowK0(rowMax), rowK1(rowMax);
+    std::vector<int> live(rowMax);
     for (int ti = r.begin(); ti != r.end(); ++ti) {
         const int x0 = (ti % tilesX) * tile, y0 = (ti / tilesX) * tile;
+        const int nx = std::min(W, x0 + tile) - x0;
         for (int py = y0; py < std::min(H, y0 + tile); ++py) {
-            int nrays = 0;
-            for (int px = x0; px < std::min(W, x0 + tile); ++px) {
-                const Ray ray = camera.ray(px + 0.5, py + 0.5);
+            for (int i = 0; i < nx; ++i) { // the camera's rays, in world and index space
+                const Ray ray = camera.ray(x0 + i + 0.5, py + 0.5);
                 const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
+                rowO[size_t(i)] = ow;
+                rowD[size_t(i)] = dw;
                 // a linear map (every map but a frustum) is applied as its matrix: no virtual calls
-                const Vec3d oi = linear ? i0 + ow[0] * ix + ow[1] * iy + ow[2] * iz : xf.worldToIndex(ow);
-                const Vec3d di = linear ? dw[0] * ix + dw[1] * iy + dw[2] * iz : xf.worldToIndex(ow + dw) - oi;
-                // clip to the index box (the lattice's anchor); with skipping, to the march box too
-                int64_t ka, k0, k1;
-                if (!raySpan(oi, di, dt, box, Skip ? &marchBox : nullptr, ka, k0, k1)) continue;
-                row[size_t(nrays++)] = RaySetup{ow, dw, RayLattice(oi, di, dt, ka), k0, k1, px};
+                rowOi[size_t(i)] = linear ? i0 + ow[0] * ix + ow[1] * iy + ow[2] * iz : xf.worldToIndex(ow);
+                rowDi[size_t(i)] = linear ? dw[0] * ix + dw[1] * iy + dw[2] * iz : xf.worldToIndex(ow + dw) - rowOi[size_t(i)];
+            }
+            int nlive = 0; // the index box: each ray's anchor and span (anchorSpan)
+            for (int i = 0; i < nx; ++i) {
+                const size_t j = size_t(i);
+                if (anchorSpan(rowOi[j], rowDi[j], dt, box, rowKa[j], rowK0[j], rowK1[j])) live[size_t(nlive++)] = i;
+            }
+            if (Skip) { // with skipping, cut to the march box (cutSpan)
+                int kept = 0;
+                for (int q = 0; q < nlive; ++q) {
+                    const size_t j = size_t(live[size_t(q)]);
+                    if (cutSpan(rowOi[j], rowDi[j], dt, marchBox, rowKa[j], rowK0[j], rowK1[j])) live[size_t(kept++)] = int(j);
+                }
+                nlive = kept;
+            }
+            int nrays = 0;
+            for (int q = 0; q < nlive; ++q) {
+                const size_t j = size_t(live[size_t(q)]);
+                row[size_t(nrays++)] = RaySetup{rowO[j], rowD[j], RayLattice(rowOi[j], rowDi[j], dt, rowKa[j]), rowK0[j],
+                                                rowK1[j], x0 + int(j)};
             }
             for (int ri = 0; ri < nrays; ++ri) {
                 const RaySetup& rs = row[size_t(ri)];

@@ -9,7 +9,8 @@ Grounds:
   exshade's: exshade's default camera and its mri-brain preset (VTK gets the same camera, mapped
              through the NIfTI sform into its image coordinates, and the same ramp).
 Modes: VTK shaded against exshade exaggerated (4 levels) and lit; VTK unshaded against exshade
-none. vdb_render (OpenVDB's renderer, Debian's libopenvdb-tools) renders an opacity-matched grid
+none; each exshade model also with --termination 0.99222, where VTK's rays stop (exshade's
+default, 0.998, marches further: up to 0.6% of a pixel more). vdb_render (OpenVDB's renderer, Debian's libopenvdb-tools) renders an opacity-matched grid
 (build/tests/opacity_grid: sigma = -ln(1 - alpha) per mm of the same ramp, absorb + scatter = 1),
 its own single scattering with a shadow ray per sample (-shadowstep 3): more work per sample. Threads: both on every core; VTK's count is the one its mapper reports back.
 Clock: each renderer's own wall-clock timer around one frame. "frame": the median of 5 later
@@ -87,6 +88,11 @@ def vtk(args):
 
 
 OPACITY_GRID = os.path.join(ROOT, "build", "tests", "opacity_grid")
+# VTK's fixed-point compositing stops a ray once its remaining opacity, in 15-bit fixed point
+# (32767 = 1), falls below 0xff: at an opacity of 1 - 255/32767 = 0.99222 (exshade's default: 0.998)
+VTK_TERMINATION = 1.0 - 255.0 / 32767.0
+VTK_STOP_ARGS = ["--termination", "%.5f" % VTK_TERMINATION]
+VTK_STOP = " --termination %.4f" % VTK_TERMINATION
 
 
 def vdb_render(grid, cam):
@@ -148,8 +154,13 @@ def main():
             add((g, "ex", "lit"), exshade(stack, excam + ["--shading", "lit"], tf))
             add((g, "ex", "exaggerated --preshade"),
                 exshade(stack, excam + ["--shading", "exaggerated", "--preshade"], tf, "preshade-%d.exr" % g))
+            # the same models stopping where VTK's rays stop (its early termination)
+            add((g, "ex", "exaggerated" + VTK_STOP), exshade(stack, excam + ["--shading", "exaggerated"] + VTK_STOP_ARGS,
+                                                            tf, "vtkstop-%d.exr" % g))
+            add((g, "ex", "lit" + VTK_STOP), exshade(stack, excam + ["--shading", "lit"] + VTK_STOP_ARGS, tf))
             add((g, "vtk", "off"), vtk(vtkargs + ["--shade", "off"]))
             add((g, "ex", "none"), exshade(stack, excam + ["--shading", "none"], tf))
+            add((g, "ex", "none" + VTK_STOP), exshade(stack, excam + ["--shading", "none"] + VTK_STOP_ARGS, tf))
             add((g, "vdb_render"), vdb_render(vdb_grids[g], vdb_cams[g]))
         # threads: exshade exaggerated on VTK's ground, 1 against all
         add(("t1",), exshade(stack, vtk_cam_ex + ["--threads", "1"], ramp))
@@ -171,8 +182,11 @@ def main():
           "exshade / VTK (frame) | target | M samples (shaded) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5, "exaggerated --preshade": 0.5}
+    for m in ("exaggerated", "lit", "none"):
+        targets[m + VTK_STOP] = targets[m]
     for g, (name, _, _, _) in enumerate(grounds):
-        for vmode, models in (("on", ("exaggerated", "exaggerated --preshade", "lit")), ("off", ("none",))):
+        for vmode, models in (("on", ("exaggerated", "exaggerated --preshade", "lit", "exaggerated" + VTK_STOP,
+                                      "lit" + VTK_STOP)), ("off", ("none", "none" + VTK_STOP))):
             vf, v1 = med((g, "vtk", vmode), "frame"), med((g, "vtk", vmode), "first")
             for m in models:
                 ef, eb = med((g, "ex", m), "render"), med((g, "ex", m), "build") + med((g, "ex", m), "first")
@@ -201,6 +215,17 @@ def main():
         print("| %s | %.4f | %.4f | %.2f | %.4f | %.1f | %.3f |" % (
             name, ef, pf, ef / pf, number(r"RMS error = ([\d.eE+-]+)", d), number(r"Peak SNR = ([\d.eE+-]+)", d),
             number(r"Max error\s*= ([\d.eE+-]+)", d)))
+    # stopping where VTK stops: the last round's exaggerated image at exshade's default termination
+    # against the one at VTK's (at most 1 - 0.99222 of a pixel is left out, premultiplied)
+    print("\n| ground | exaggerated frame s, termination 0.998 | at %.4f | ratio | RMS difference | max difference |" %
+          VTK_TERMINATION)
+    print("|---|---|---|---|---|---|")
+    for g, (name, _, _, _) in enumerate(grounds):
+        d = subprocess.run(["oiiotool", os.path.join(WORK, "exact-%d.exr" % g), os.path.join(WORK, "vtkstop-%d.exr" % g),
+                            "--diff"], capture_output=True, text=True).stdout
+        ef, sf = med((g, "ex", "exaggerated"), "render"), med((g, "ex", "exaggerated" + VTK_STOP), "render")
+        print("| %s | %.4f | %.4f | %.2f | %.5f | %.4f |" % (
+            name, ef, sf, sf / ef, number(r"RMS error = ([\d.eE+-]+)", d), number(r"Max error\s*= ([\d.eE+-]+)", d)))
     t1, t2 = med(("t1",), "render"), med(("t2",), "render")
     print("\nexshade exaggerated on VTK's ground, 1 thread %.4f s, all %d threads %.4f s: %.2fx (target >= 1.8x)." %
           (t1, os.cpu_count(), t2, t1 / t2))
