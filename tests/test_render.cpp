@@ -1074,6 +1074,35 @@ TEST(Camera, PixelCentreRaysAreSymmetricAndSpanTheFieldOfView)
     EXPECT_NEAR(glm::dot(cam.up(), *o.up), std::sqrt(1.0 - std::pow(glm::dot(fwd, *o.up), 2)), 1e-12);
 }
 
+TEST(Camera, RowRaysAreThePixelsOwnRaysBitForBit)
+{
+    // the marcher sets up a tile row's rays with rowRays: they must be ray()'s, to the bit, for
+    // a pinhole and an orthographic camera, any row and any run of pixels
+    for (bool ortho : {false, true}) {
+        render::CameraOptions o;
+        o.width = 37;
+        o.height = 23;
+        o.fov = 51.0;
+        o.orthographic = ortho;
+        o.eye = glm::dvec3(3.3, -4.1, 5.7);
+        o.lookat = glm::dvec3(0.9, 2.2, -1.3);
+        o.up = glm::dvec3(0.1, 0, 1);
+        const render::Camera cam(o, glm::dvec3(-1), glm::dvec3(1), glm::dvec3(0, 0, 1));
+        for (int y : {0, 7, 22})
+            for (int x0 : {0, 5, 21}) {
+                render::Ray rays[16];
+                cam.rowRays(x0 + 0.5, y + 0.5, 16, rays);
+                for (int i = 0; i < 16; ++i) {
+                    const auto r = cam.ray(x0 + i + 0.5, y + 0.5);
+                    for (int a = 0; a < 3; ++a) {
+                        ASSERT_EQ(rays[i].origin[a], r.origin[a]) << ortho << " " << x0 + i << "," << y;
+                        ASSERT_EQ(rays[i].dir[a], r.dir[a]) << ortho << " " << x0 + i << "," << y;
+                    }
+                }
+            }
+    }
+}
+
 TEST(Camera, ZeroOrParallelUpIsBadUsage)
 {
     render::CameraOptions o;

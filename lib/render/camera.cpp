@@ -143,4 +143,16 @@ Ray Camera::ray(double px, double py) const
     return {mEye, glm::normalize(mForward + mTanHalf * (sx * mRight + sy * mUp))};
 }
 
+void Camera::rowRays(double px0, double py, int n, Ray* out) const
+{
+    const double aspect = double(mW) / double(mH);
+    const double sy = 1.0 - 2.0 * py / mH;
+    const glm::dvec3 up = sy * mUp;
+    for (int i = 0; i < n; ++i) {
+        const double sx = (2.0 * (px0 + i) / mW - 1.0) * aspect;
+        if (mOrtho) out[i] = {mEye + mOrthoHalf * (sx * mRight + up), mForward};
+        else out[i] = {mEye, glm::normalize(mForward + mTanHalf * (sx * mRight + up))};
+    }
+}
+
 } // namespace exshade::render

@@ -51,6 +51,9 @@ public:
     Camera(const CameraOptions& o, const glm::dvec3& boxMin, const glm::dvec3& boxMax, const glm::dvec3& volumeUp,
            bool anatomical = false);
     Ray ray(double px, double py) const;
+    /// The rays through n pixel positions of one image row, out[i] = ray(px0 + i, py) bit for bit
+    /// (the row's terms are computed once, each pixel's by ray()'s own expressions).
+    void rowRays(double px0, double py, int n, Ray* out) const;
     int width() const { return mW; }
     int height() const { return mH; }
     const glm::dvec3& eye() const { return mEye; }

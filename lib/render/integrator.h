@@ -158,12 +158,14 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     std::vector<Vec3d> rowO(rowMax), rowD(rowMax), rowOi(rowMax), rowDi(rowMax);
     std::vector<int64_t> rowKa(rowMax), rowK0(rowMax), rowK1(rowMax);
     std::vector<int> live(rowMax);
+    std::vector<Ray> rowRays(rowMax);
     for (int ti = r.begin(); ti != r.end(); ++ti) {
         const int x0 = (ti % tilesX) * tile, y0 = (ti / tilesX) * tile;
         const int nx = std::min(W, x0 + tile) - x0;
         for (int py = y0; py < std::min(H, y0 + tile); ++py) {
+            camera.rowRays(x0 + 0.5, py + 0.5, nx, rowRays.data());
             for (int i = 0; i < nx; ++i) { // the camera's rays, in world and index space
-                const Ray ray = camera.ray(x0 + i + 0.5, py + 0.5);
+                const Ray& ray = rowRays[size_t(i)];
                 const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
                 rowO[size_t(i)] = ow;
                 rowD[size_t(i)] = dw;
