@@ -1,4 +1,6 @@
 #include "render/leaf_map.h"
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <algorithm>
 #include <limits>
 
@@ -54,23 +56,56 @@ LeafMap::LeafMap(const openvdb::MaskTree& occupancy, const DensityBricks& bricks
     mLeaves = std::move(leaves);
     if (slots <= kMaxRadiusSlots) {
         buildRadii();
-        buildSums();
+        buildForward();
     }
 }
 
-void LeafMap::buildSums()
+void LeafMap::buildForward()
 {
+    // summed leaf counts: leaves in slots [0, x) x [0, y) x [0, z), at (x (dim1 + 1) + y)(dim2 + 1) + z
     const size_t sy = size_t(mDim[2]) + 1, sx = (size_t(mDim[1]) + 1) * sy;
-    mSat.assign((size_t(mDim[0]) + 1) * sx, 0);
+    std::vector<int32_t> sat((size_t(mDim[0]) + 1) * sx, 0);
     for (size_t x = 1; x <= mDim[0]; ++x)
         for (size_t y = 1; y <= mDim[1]; ++y)
             for (size_t z = 1; z <= mDim[2]; ++z) {
                 const int32_t here = mSlots[((x - 1) * mDim[1] + (y - 1)) * mDim[2] + (z - 1)] >= 0 ? 1 : 0;
-                mSat[x * sx + y * sy + z] = here + mSat[(x - 1) * sx + y * sy + z] + mSat[x * sx + (y - 1) * sy + z] +
-                                            mSat[x * sx + y * sy + z - 1] - mSat[(x - 1) * sx + (y - 1) * sy + z] -
-                                            mSat[(x - 1) * sx + y * sy + z - 1] - mSat[x * sx + (y - 1) * sy + z - 1] +
-                                            mSat[(x - 1) * sx + (y - 1) * sy + z - 1];
+                sat[x * sx + y * sy + z] = here + sat[(x - 1) * sx + y * sy + z] + sat[x * sx + (y - 1) * sy + z] +
+                                           sat[x * sx + y * sy + z - 1] - sat[(x - 1) * sx + (y - 1) * sy + z] -
+                                           sat[(x - 1) * sx + y * sy + z - 1] - sat[x * sx + (y - 1) * sy + z - 1] +
+                                           sat[(x - 1) * sx + (y - 1) * sy + z - 1];
             }
+    // the leaves in slots [b0, b1) of the box (b0 < b1 on every axis)
+    auto leavesIn = [&](const int b0[3], const int b1[3]) {
+        auto S = [&](int x, int y, int z) { return sat[size_t(x) * sx + size_t(y) * sy + size_t(z)]; };
+        return S(b1[0], b1[1], b1[2]) - S(b0[0], b1[1], b1[2]) - S(b1[0], b0[1], b1[2]) - S(b1[0], b1[1], b0[2]) +
+               S(b0[0], b0[1], b1[2]) + S(b0[0], b1[1], b0[2]) + S(b1[0], b0[1], b0[2]) - S(b0[0], b0[1], b0[2]);
+    };
+    mForward.assign(mSlots.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<unsigned>(0, mDim[0]), [&](const tbb::blocked_range<unsigned>& r) {
+        for (unsigned x = r.begin(); x != r.end(); ++x)
+            for (unsigned y = 0; y < mDim[1]; ++y)
+                for (unsigned z = 0; z < mDim[2]; ++z) {
+                    const size_t i = (size_t(x) * mDim[1] + y) * mDim[2] + z;
+                    if (mSlots[i] >= 0) continue;
+                    const int s[3] = {int(x), int(y), int(z)};
+                    uint32_t sides = 0;
+                    for (int o = 0; o < 8; ++o) { // the cube doubles while it stays empty (box-clipped)
+                        uint32_t lg = 0;
+                        for (int m = 2; m <= kMaxForward; m *= 2) {
+                            int b0[3], b1[3];
+                            for (int a = 0; a < 3; ++a) {
+                                const bool fwd = (o >> (2 - a)) & 1;
+                                b0[a] = std::max(0, fwd ? s[a] : s[a] - m + 1);
+                                b1[a] = std::min(int(mDim[a]), fwd ? s[a] + m : s[a] + 1);
+                            }
+                            if (leavesIn(b0, b1) != 0) break;
+                            ++lg;
+                        }
+                        sides |= lg << (3 * o);
+                    }
+                    mForward[i] = sides;
+                }
+    });
 }
 
 void LeafMap::buildRadii()

@@ -5,13 +5,14 @@
 // order without bricks. coarseEmpty(ijk) is true when the absolute 32^3 block holding voxel ijk
 // holds no leaf; emptyRadius(ijk) is how many slots on every side of an empty slot are empty
 // too (up to 7); forwardCube(ijk, forward, lo) is the largest empty cube (up to 16 slots a side)
-// that reaches ahead of a ray from its slot, found from summed leaf counts. A walk entering a
+// that reaches ahead of a ray from its slot, for each of the 8 octants of directions, found from
+// summed leaf counts when the map is built (a table read when walking). A walk entering a
 // leaf then reads two arrays instead of probing the tree and hashing the brick's origin, and a
 // walk in an empty slot can jump a whole empty cube around or ahead of it. Not built (empty())
 // for an empty tree or a box of more than kMaxSlots slots (a sparse volume spread wide): the walk
-// probes the tree then. Read-only after construction; 5 bytes a slot, and about 4 more for the
-// summed counts ((dim + 1) on every axis: more on a thin box), which are built, with the radii,
-// only up to kMaxRadiusSlots slots (2^21: at most about 19 MB in all).
+// probes the tree then. Read-only after construction; 5 bytes a slot, and 4 more for the
+// forward cubes, which are built, with the radii, only up to kMaxRadiusSlots slots (2^21: at
+// most about 19 MB in all; the summed counts, about 4 bytes a slot more, only while building).
 #pragma once
 #include "render/density_bricks.h"
 #include <openvdb/openvdb.h>
@@ -61,23 +62,23 @@ public:
     /// than kMaxRadiusSlots slots) or outside the box.
     int forwardCube(const openvdb::Coord& ijk, const bool forward[3], openvdb::Coord& lo) const
     {
+        return forwardCube(ijk, octant(forward), lo);
+    }
+    /// The same for the octant octant(forward): one table read (the sides are found when the
+    /// map is built, for every empty slot and octant).
+    int forwardCube(const openvdb::Coord& ijk, int octant, openvdb::Coord& lo) const
+    {
         const int s[3] = {(ijk[0] >> 3) - mLo[0], (ijk[1] >> 3) - mLo[1], (ijk[2] >> 3) - mLo[2]};
-        if (mSat.empty()) return 0;
+        if (mForward.empty()) return 0;
         for (int a = 0; a < 3; ++a)
             if (unsigned(s[a]) >= mDim[a]) return 0;
-        int n = 1;
-        for (int m = 2; m <= kMaxForward; m *= 2) {
-            int b0[3], b1[3]; // the cube's slots [b0, b1), clipped to the box
-            for (int a = 0; a < 3; ++a) {
-                b0[a] = std::max(0, forward[a] ? s[a] : s[a] - m + 1);
-                b1[a] = std::min(int(mDim[a]), forward[a] ? s[a] + m : s[a] + 1);
-            }
-            if (leavesIn(b0, b1) != 0) break;
-            n = m;
-        }
-        for (int a = 0; a < 3; ++a) lo[a] = mLo[a] + (forward[a] ? s[a] : s[a] - n + 1);
+        const uint32_t sides = mForward[(size_t(s[0]) * mDim[1] + size_t(s[1])) * mDim[2] + size_t(s[2])];
+        const int n = 1 << ((sides >> (3 * octant)) & 7u);
+        for (int a = 0; a < 3; ++a) lo[a] = mLo[a] + ((octant >> (2 - a)) & 1 ? s[a] : s[a] - n + 1);
         return n;
     }
+    /// The octant number of a direction's signs (per axis: true, toward larger slots).
+    static int octant(const bool forward[3]) { return (int(forward[0]) << 2) | (int(forward[1]) << 1) | int(forward[2]); }
     /// forwardCube's largest side: 32 measured no fewer jumps than 16 on Colin27
     static constexpr int kMaxForward = 16;
     static constexpr int kMaxRadius = 7;
@@ -93,21 +94,12 @@ public:
 
 private:
     void buildRadii();
-    void buildSums();
-    /// The leaves in slots [b0, b1) of the box (b0 < b1 on every axis), from the summed counts.
-    int32_t leavesIn(const int b0[3], const int b1[3]) const
-    {
-        const size_t sy = size_t(mDim[2]) + 1, sx = (size_t(mDim[1]) + 1) * sy;
-        auto S = [&](int x, int y, int z) { return mSat[size_t(x) * sx + size_t(y) * sy + size_t(z)]; };
-        return S(b1[0], b1[1], b1[2]) - S(b0[0], b1[1], b1[2]) - S(b1[0], b0[1], b1[2]) - S(b1[0], b1[1], b0[2]) +
-               S(b0[0], b0[1], b1[2]) + S(b0[0], b1[1], b0[2]) + S(b1[0], b0[1], b0[2]) - S(b0[0], b0[1], b0[2]);
-    }
-
+    void buildForward();
     std::vector<int32_t> mSlots;
     std::vector<uint8_t> mCoarse;
     std::vector<uint8_t> mRadius; ///< emptyRadius per slot (empty: not built)
-    /// leaves in slots [0, x) x [0, y) x [0, z), at (x (dim1 + 1) + y)(dim2 + 1) + z (empty: not built)
-    std::vector<int32_t> mSat;
+    /// per slot, forwardCube's log2 side for octant o in bits [3o, 3o + 3) (empty: not built)
+    std::vector<uint32_t> mForward;
     std::vector<const Leaf*> mLeaves;
     int mLo[3] = {0, 0, 0}, mCoarseLo[3] = {0, 0, 0};
     unsigned mDim[3] = {0, 0, 0}, mCoarseDim[3] = {0, 0, 0};

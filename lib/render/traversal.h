@@ -45,7 +45,9 @@ public:
         const openvdb::Vec3d& dir = lattice.dir();
         for (int a = 0; a < 3; ++a) mInv[a] = dir[a] != 0.0 ? 1.0 / dir[a] : 0.0;
         mInvDt = 1.0 / lattice.dt();
-        for (int a = 0; a < 3; ++a) mForward[a] = dir[a] >= 0.0;
+        bool forward[3];
+        for (int a = 0; a < 3; ++a) forward[a] = dir[a] >= 0.0;
+        mOctant = LeafMap::octant(forward);
         mK = k0;
         mK1 = k1;
         lattice.at(k0, mP);
@@ -134,7 +136,7 @@ private:
             // the empty cube ahead of the ray from this slot, when the ray crosses more of it than
             // of the centred cube (about n slots against about r + 1/2)
             openvdb::Coord ahead;
-            const int n = mMap->forwardCube(ijk, mForward, ahead);
+            const int n = mMap->forwardCube(ijk, mOctant, ahead);
             if (n > r + 1) {
                 jumpBox(openvdb::Coord(ahead[0] * 8, ahead[1] * 8, ahead[2] * 8), n * 8);
             } else {
@@ -229,7 +231,7 @@ private:
     const RayLattice* mLat = nullptr;
     openvdb::Vec3d mInv;
     double mInvDt = 1.0;
-    bool mForward[3] = {true, true, true}; ///< the ray's direction is >= 0, per axis
+    int mOctant = 7; ///< LeafMap::octant of the ray's direction (per axis: >= 0)
     RayLattice::Fixed mP[3] = {0, 0, 0}; ///< the point at mK (without a current leaf)
     RayLattice::Fixed mS[3] = {0, 0, 0}; ///< the lattice's step
     int64_t mK = 0, mK1 = -1;
