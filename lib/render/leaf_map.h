@@ -10,7 +10,8 @@
 // leaf then reads two arrays instead of probing the tree and hashing the brick's origin, and a
 // walk in an empty slot can jump a whole empty cube around or ahead of it. Not built (empty())
 // for an empty tree or a box of more than kMaxSlots slots (a sparse volume spread wide): the walk
-// probes the tree then. Read-only after construction; 5 bytes a slot, and 4 more for the
+// probes the tree then. Read-only after construction; 5 bytes a slot and 64 a leaf (its mask's
+// copy), and 4 more a slot for the
 // forward cubes, which are built, with the radii, only up to kMaxRadiusSlots slots (2^21: at
 // most about 19 MB in all; the summed counts, about 4 bytes a slot more, only while building).
 #pragma once
@@ -42,6 +43,10 @@ public:
         return mSlots[(size_t(x) * mDim[1] + y) * mDim[2] + z];
     }
     const Leaf* leaf(int32_t i) const { return mLeaves[size_t(i)]; }
+    /// Leaf i's value mask as its 8 words (word x: the voxels of local x, bit (y << 3) | z), a
+    /// copy kept in one array in leaf order: a walk entering a leaf reads 64 bytes of it rather
+    /// than chasing the leaf's pointer.
+    const uint64_t* words(int32_t i) const { return mWords.data() + size_t(i) * 8; }
     /// For voxel ijk in a slot without a leaf: the largest r <= kMaxRadius such that the cube of
     /// (2r + 1)^3 slots centred on its slot holds no leaf (slots outside the box hold none); 0 for
     /// a slot with a leaf, outside the box, or when the radii were not built (more than
@@ -101,6 +106,7 @@ private:
     /// per slot, forwardCube's log2 side for octant o in bits [3o, 3o + 3) (empty: not built)
     std::vector<uint32_t> mForward;
     std::vector<const Leaf*> mLeaves;
+    std::vector<uint64_t> mWords; ///< 8 a leaf, in leaf order
     int mLo[3] = {0, 0, 0}, mCoarseLo[3] = {0, 0, 0};
     unsigned mDim[3] = {0, 0, 0}, mCoarseDim[3] = {0, 0, 0};
 };

@@ -121,7 +121,7 @@ private:
         if (mMap) {
             const int32_t i = mMap->slot(ijk);
             if (i >= 0) {
-                makeCurrent(mMap->leaf(i));
+                makeCurrent(mMap->words(i), openvdb::Coord(ijk[0] & ~7, ijk[1] & ~7, ijk[2] & ~7));
                 if (mBricks) mBrickNo = i; // the map numbers leaves as the bricks do
                 return;
             }
@@ -159,8 +159,13 @@ private:
     {
         // the mask's array of 8 words (word x holds the cells of local x), through the one
         // accessor that returns a word by reference: it is non-const, and nothing is written
-        mWords = &const_cast<LeafMask&>(leaf->getValueMask()).getWord<openvdb::Index64>(0);
-        mLeafOrigin = leaf->origin();
+        makeCurrent(&const_cast<LeafMask&>(leaf->getValueMask()).getWord<openvdb::Index64>(0), leaf->origin());
+    }
+    /// The same for the leaf at `origin` whose mask words are `words` (LeafMap::words).
+    void makeCurrent(const uint64_t* words, const openvdb::Coord& origin)
+    {
+        mWords = words;
+        mLeafOrigin = origin;
         // (a multiply, not a shift: origins can be negative)
         for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) * (RayLattice::Fixed(1) << RayLattice::kFracBits);
         setLocal();
