@@ -363,9 +363,9 @@ int main(int argc, char** argv)
                     std::printf("  build   %8.3f s  (skipping tree and normal pack for this transfer function)\n", buildSeconds);
                 }
                 if (cli.repeat > 1)
-                    std::printf("  first   %8.3f s  (the first of %d renders; render: the median of the other %d)\n",
+                    std::printf("  first   %8.4f s  (the first of %d renders; render: the median of the other %d)\n",
                                 firstSeconds, cli.repeat, cli.repeat - 1);
-                std::printf("  render  %8.3f s  %.1f M samples (%.1f M shaded), %.1f M samples/s, %llu jumps\n",
+                std::printf("  render  %8.4f s  %.2f M samples (%.2f M shaded), %.1f M samples/s, %llu jumps\n",
                             rs.seconds, rs.samples / 1e6, rs.shaded / 1e6, rs.samples / 1e6 / std::max(rs.seconds, 1e-9),
                             (unsigned long long)rs.jumps);
                 std::printf("  write   %8.3f s\n", writeSeconds);
