@@ -903,7 +903,7 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
 {
     // render() shades exaggerated samples 4 at a time; the integrator run one sample at a time
     // (the same shader with kBatch = 1) must give the same bits in every layer, with and without
-    // term layers and a point of interest, skipping and not
+    // term layers, depth and N planes and a point of interest, skipping and not
     const auto s = prepStack(grids::sample(grids::sphere(), {24, 24, 24}), 4);
     render::RenderOptions ro;
     const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
@@ -912,36 +912,53 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
     co.azimuth = 25;
     const render::Camera cam = render::cameraFor(scene, co);
     for (const bool layers : {false, true})
-        for (const bool focus : {false, true})
-            for (const bool skip : {true, false}) {
-                render::RenderOptions o = ro;
-                o.termLayers = layers;
-                o.skip = skip;
-                if (focus) o.focus = glm::dvec3(0, 0, 0), o.focusRadius = 4.0;
-                const render::Image batched = render::render(scene, cam, o);
-                render::detail::FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(o.light)))), 0u};
-                f.params.levels = 4;
-                render::Image one;
-                one.width = cam.width(), one.height = cam.height();
-                const size_t n = size_t(one.width) * one.height;
-                one.rgba.assign(n * 4, 0.0f), one.depth.assign(n, 0.0f), one.normal.assign(n * 3, 0.0f);
-                if (layers) one.termCount = 4, one.albedo.assign(n * 3, 0.0f), one.terms.assign(n * 3 * 4, 0.0f);
-                const int tile = 16, tx = (one.width + tile - 1) / tile, ty = (one.height + tile - 1) / tile;
-                render::detail::TileStats ts;
-                Progress bar("test", uint64_t(tx) * ty, false);
-                const tbb::blocked_range<int> all(0, tx * ty);
-                if (skip && layers) render::detail::marchTiles<OneByOne<4>, true, true>(f, cam, all, tx, tile, one, ts, bar);
-                if (skip && !layers) render::detail::marchTiles<OneByOne<4>, true, false>(f, cam, all, tx, tile, one, ts, bar);
-                if (!skip && layers) render::detail::marchTiles<OneByOne<4>, false, true>(f, cam, all, tx, tile, one, ts, bar);
-                if (!skip && !layers) render::detail::marchTiles<OneByOne<4>, false, false>(f, cam, all, tx, tile, one, ts, bar);
-                ASSERT_GT(ts.shaded, 1000u) << "the scene shades too little to test";
-                const std::string what = std::string(layers ? "layers" : "no layers") + (focus ? ", focus" : "") + (skip ? ", skip" : ", no skip");
-                EXPECT_EQ(batched.rgba, one.rgba) << what;
-                EXPECT_EQ(batched.depth, one.depth) << what;
-                EXPECT_EQ(batched.normal, one.normal) << what;
-                EXPECT_EQ(batched.albedo, one.albedo) << what;
-                EXPECT_EQ(batched.terms, one.terms) << what;
-            }
+        for (const bool aux : {false, true})
+            for (const bool focus : {false, true})
+                for (const bool skip : {true, false}) {
+                    if (layers && !aux) continue; // term layers come with the depth and N sums
+                    render::RenderOptions o = ro;
+                    o.termLayers = layers;
+                    o.depthLayer = o.normalLayer = aux;
+                    o.skip = skip;
+                    if (focus) o.focus = glm::dvec3(0, 0, 0), o.focusRadius = 4.0;
+                    const render::Image batched = render::render(scene, cam, o);
+                    render::detail::FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(o.light)))), 0u};
+                    f.params.levels = 4;
+                    render::Image one;
+                    one.width = cam.width(), one.height = cam.height();
+                    const size_t n = size_t(one.width) * one.height;
+                    one.rgba.assign(n * 4, 0.0f);
+                    if (aux) one.depth.assign(n, 0.0f), one.normal.assign(n * 3, 0.0f);
+                    if (layers) one.termCount = 4, one.albedo.assign(n * 3, 0.0f), one.terms.assign(n * 3 * 4, 0.0f);
+                    const int tile = 16, tx = (one.width + tile - 1) / tile, ty = (one.height + tile - 1) / tile;
+                    render::detail::TileStats ts;
+                    Progress bar("test", uint64_t(tx) * ty, false);
+                    const tbb::blocked_range<int> all(0, tx * ty);
+                    const auto march = [&](auto skipC, auto layersC, auto auxC) {
+                        render::detail::marchTiles<OneByOne<4>, decltype(skipC)::value, decltype(layersC)::value,
+                                                   decltype(auxC)::value>(f, cam, all, tx, tile, one, ts, bar);
+                    };
+                    using T = std::true_type;
+                    using F = std::false_type;
+                    if (skip && layers) march(T(), T(), T());
+                    if (skip && !layers && aux) march(T(), F(), T());
+                    if (skip && !aux) march(T(), F(), F());
+                    if (!skip && layers) march(F(), T(), T());
+                    if (!skip && !layers && aux) march(F(), F(), T());
+                    if (!skip && !aux) march(F(), F(), F());
+                    ASSERT_GT(ts.shaded, 1000u) << "the scene shades too little to test";
+                    const std::string what = std::string(layers ? "layers" : "no layers") + (aux ? ", depth and N" : "") +
+                                             (focus ? ", focus" : "") + (skip ? ", skip" : ", no skip");
+                    EXPECT_EQ(batched.rgba, one.rgba) << what;
+                    EXPECT_EQ(batched.depth, one.depth) << what;
+                    EXPECT_EQ(batched.normal, one.normal) << what;
+                    EXPECT_EQ(batched.albedo, one.albedo) << what;
+                    EXPECT_EQ(batched.terms, one.terms) << what;
+                    if (aux) {
+                        EXPECT_EQ(batched.depth.size(), n) << what;
+                        EXPECT_EQ(batched.normal.size(), n * 3) << what;
+                    }
+                }
 }
 
 TEST(Preshade, OtherModelsAndTermLayersAreRefused)

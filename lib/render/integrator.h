@@ -112,8 +112,10 @@ struct TileStats {
     uint64_t samples = 0, shaded = 0, jumps = 0;
 };
 
-/// Marches every pixel of the tiles in [r.begin(), r.end()) with shader S.
-template<class S, bool Skip, bool Layers>
+/// Marches every pixel of the tiles in [r.begin(), r.end()) with shader S. Layers: the term
+/// layers (and albedo) are composited; Aux: the depth and N planes the options ask for are (true
+/// with Layers). Without Aux the loop makes only the colour and opacity.
+template<class S, bool Skip, bool Layers, bool Aux>
 void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_range<int>& r, int tilesX, int tile,
                 Image& img, TileStats& ts, Progress& bar)
 {
@@ -211,7 +213,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                     float s[B], tb[shading::kMaxLevels][B];
                     glm::vec3 nb[B];
                     const int n = batched.pending();
-                    batched.run(s, nb, Layers ? tb : nullptr);
+                    batched.run(s, Aux ? nb : nullptr, Layers ? tb : nullptr);
                     for (int j = 0; j < n; ++j) {
                         for (int ch = 0; ch < 3; ++ch) C[ch] += bwc[j][ch] * s[j];
                         if (Layers) {
@@ -219,7 +221,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                             for (int i = 0; i < nterms; ++i)
                                 for (int ch = 0; ch < 3; ++ch) lay[i][ch] += bwc[j][ch] * tb[i][j];
                         }
-                        sNormal += bw[j] * nb[j];
+                        if (Aux) sNormal += bw[j] * nb[j];
                     }
                 };
                 if (Skip) walk.begin(lattice, k0, k1);
@@ -264,11 +266,13 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                             for (int j = 0; j < nterms; ++j)
                                 for (int ch = 0; ch < 3; ++ch) lay[j][ch] += wc[ch] * terms[j];
                         }
-                        if (S::kNormals) sNormal += w * n0;
+                        if (Aux && S::kNormals) sNormal += w * n0;
                     }
                     A += w;
-                    sDepth += w * float(t);
-                    wDepth += w;
+                    if (Aux) {
+                        sDepth += w * float(t);
+                        wDepth += w;
+                    }
                     if (A >= termination) break;
                 }
                 if constexpr (B > 1) {
@@ -279,8 +283,8 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                 img.rgba[pi * 4 + 1] = C[1];
                 img.rgba[pi * 4 + 2] = C[2];
                 img.rgba[pi * 4 + 3] = A;
-                if (depthLayer) img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
-                const float nl = normalLayer ? glm::length(sNormal) : 0.0f;
+                if (Aux && depthLayer) img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
+                const float nl = Aux && normalLayer ? glm::length(sNormal) : 0.0f;
                 if (nl > 1e-6f) {
                     img.normal[pi * 3 + 0] = sNormal.x / nl;
                     img.normal[pi * 3 + 1] = sNormal.y / nl;

@@ -124,21 +124,29 @@ namespace {
 
 using namespace detail;
 
-template<class S, bool Skip, bool Layers>
+template<class S, bool Skip, bool Layers, bool Aux>
 void marchAll(const FrameContext& f, const Camera& camera, Image& img, tbb::enumerable_thread_specific<TileStats>& stats,
               Progress& bar, int tilesX, int tilesY, int tile)
 {
     tbb::parallel_for(tbb::blocked_range<int>(0, tilesX * tilesY), [&](const tbb::blocked_range<int>& r) {
-        marchTiles<S, Skip, Layers>(f, camera, r, tilesX, tile, img, stats.local(), bar);
+        marchTiles<S, Skip, Layers, Aux>(f, camera, r, tilesX, tile, img, stats.local(), bar);
     });
 }
 
+/// Shader S, with skipping or without, and with the depth and N planes' sums (Aux) only when
+/// the options ask for a plane beyond the colour (term layers always have them).
 template<class S, bool Layers>
 void marchSkip(const FrameContext& f, const Camera& camera, Image& img, tbb::enumerable_thread_specific<TileStats>& stats,
                Progress& bar, int tilesX, int tilesY, int tile)
 {
-    if (f.options.skip) marchAll<S, true, Layers>(f, camera, img, stats, bar, tilesX, tilesY, tile);
-    else marchAll<S, false, Layers>(f, camera, img, stats, bar, tilesX, tilesY, tile);
+    const bool aux = Layers || f.options.depthLayer || f.options.normalLayer;
+    if (aux) {
+        if (f.options.skip) marchAll<S, true, Layers, true>(f, camera, img, stats, bar, tilesX, tilesY, tile);
+        else marchAll<S, false, Layers, true>(f, camera, img, stats, bar, tilesX, tilesY, tile);
+    } else if constexpr (!Layers) {
+        if (f.options.skip) marchAll<S, true, false, false>(f, camera, img, stats, bar, tilesX, tilesY, tile);
+        else marchAll<S, false, false, false>(f, camera, img, stats, bar, tilesX, tilesY, tile);
+    }
 }
 
 /// Exaggerated shading with the frame's level count as a template argument (1 to kMaxLevels),

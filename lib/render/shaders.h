@@ -190,8 +190,8 @@ struct ShadeExaggerated {
         return j;
     }
     int pending() const { return mCount; }
-    /// For each lane j < pending(): its shade s[j], its normal n0[j] and, with `terms`, its terms
-    /// terms[i][j].
+    /// For each lane j < pending(): its shade s[j], with n0 its normal n0[j] and, with `terms`,
+    /// its terms terms[i][j].
     void run(float* s, glm::vec3* n0, float (*terms)[kBatch])
     {
         using lanes::F4;
@@ -211,7 +211,7 @@ struct ShadeExaggerated {
         const F4 shade = lanes::clamp(exaggeratedSum4<L>(c, coef, offset, detail), splat(params.ambient), splat(1.0f));
         for (int j = 0; j < mCount; ++j) {
             s[j] = shade[j];
-            n0[j] = glm::vec3(n[0][0][j], n[0][1][j], n[0][2][j]);
+            if (n0) n0[j] = glm::vec3(n[0][0][j], n[0][1][j], n[0][2][j]);
             if (terms)
                 for (int i = 0; i < L; ++i) terms[i][j] = c[i][j];
         }
