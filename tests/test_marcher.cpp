@@ -99,7 +99,7 @@ TEST(RaySpan, SkippingKeepsEveryLatticePointInTheMarchBox)
     std::mt19937 rng(31);
     std::uniform_real_distribution<double> u(-1.0, 1.0), unit(0.0, 1.0), step(0.01, 2.0);
     std::uniform_int_distribution<int> corner(-60, 0), side(1, 120), kstar(0, 3000);
-    size_t checked = 0, onFace = 0;
+    size_t checked = 0, onFace = 0, parallelChecked = 0;
     for (int r = 0; r < 3000; ++r) {
         Vec3d ilo, ihi, mlo, mhi;
         for (int a = 0; a < 3; ++a) {
@@ -110,6 +110,10 @@ TEST(RaySpan, SkippingKeepsEveryLatticePointInTheMarchBox)
         }
         const BBoxd index(ilo, ihi), march(mlo, mhi);
         Vec3d d(u(rng), u(rng), u(rng));
+        // axis-parallel rays (common: axis-aligned views): one or two zero components, so the
+        // slab tests take their parallel branch, with the origin on a face when aimed at one
+        if (r % 5 == 1) d[r / 5 % 3] = 0.0;
+        if (r % 5 == 3) d[r / 5 % 3] = d[(r / 5 + 1) % 3] = 0.0;
         if (d.length() < 1e-3) continue;
         d.normalize();
         const double dt = step(rng);
@@ -139,12 +143,14 @@ TEST(RaySpan, SkippingKeepsEveryLatticePointInTheMarchBox)
             if (!in) continue;
             ++checked;
             onFace += face;
+            parallelChecked += d[0] == 0.0 || d[1] == 0.0 || d[2] == 0.0;
             ASSERT_TRUE(any && k >= k0 && k <= k1) << "ray " << r << " k " << k << " in the march box, span [" << k0
                                                    << ", " << k1 << "]";
         }
     }
     EXPECT_GT(checked, 10000u);
     EXPECT_GT(onFace, 100u) << "the rays aimed at faces reach them";
+    EXPECT_GT(parallelChecked, 1000u) << "axis-parallel rays reach the march box";
 }
 
 TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)

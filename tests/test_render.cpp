@@ -180,15 +180,18 @@ TEST(Termination, AnEarlyStopLeavesOutAtMostOneMinusItsOpacityAndChangesNoRayItD
     const auto s = prepStack(grids::sample(grids::sphere(0.7, 0.3), {64, 64, 64}), 4);
     const render::TransferFunction tf({{0.0, 1, 0.8, 0.6, 0.0f}, {0.5, 1, 1, 1, 0.15f}, {1.0, 1, 1, 1, 0.15f}},
                                       "translucent");
-    for (auto model : {shading::Model::Exaggerated, shading::Model::Lit, shading::Model::None}) {
+    const std::pair<shading::Model, bool> cases[] = {{shading::Model::Exaggerated, true}, {shading::Model::Lit, true},
+                                                     {shading::Model::None, true}, {shading::Model::Exaggerated, false}};
+    for (const auto& [model, skip] : cases) {
         render::RenderOptions full;
         full.model = model;
+        full.skip = skip;
         full.termination = 1.0;
         render::RenderStats sfull;
         const auto ref = renderStack(s, full, smallCamera(96), &tf, &sfull);
         uint64_t lastSamples = sfull.samples;
         for (double a : {0.998, 0.99, 0.9, 0.6}) {
-            SCOPED_TRACE(shading::modelName(model) + " termination " + std::to_string(a));
+            SCOPED_TRACE(shading::modelName(model) + (skip ? "" : " --no-skip") + " termination " + std::to_string(a));
             render::RenderOptions ro = full;
             ro.termination = a;
             render::RenderStats st;
@@ -912,13 +915,15 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
     co.azimuth = 25;
     const render::Camera cam = render::cameraFor(scene, co);
     for (const bool layers : {false, true})
-        for (const bool aux : {false, true})
+        for (const int planes : {0, 1, 2, 3}) // bit 0: a depth plane, bit 1: an N plane
             for (const bool focus : {false, true})
                 for (const bool skip : {true, false}) {
-                    if (layers && !aux) continue; // term layers come with the depth and N sums
+                    const bool depth = planes & 1, normals = planes & 2;
+                    const bool aux = layers || depth || normals; // the instantiation render() takes
                     render::RenderOptions o = ro;
                     o.termLayers = layers;
-                    o.depthLayer = o.normalLayer = aux;
+                    o.depthLayer = depth;
+                    o.normalLayer = normals;
                     o.skip = skip;
                     if (focus) o.focus = glm::dvec3(0, 0, 0), o.focusRadius = 4.0;
                     const render::Image batched = render::render(scene, cam, o);
@@ -928,7 +933,8 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
                     one.width = cam.width(), one.height = cam.height();
                     const size_t n = size_t(one.width) * one.height;
                     one.rgba.assign(n * 4, 0.0f);
-                    if (aux) one.depth.assign(n, 0.0f), one.normal.assign(n * 3, 0.0f);
+                    if (depth) one.depth.assign(n, 0.0f);
+                    if (normals) one.normal.assign(n * 3, 0.0f);
                     if (layers) one.termCount = 4, one.albedo.assign(n * 3, 0.0f), one.terms.assign(n * 3 * 4, 0.0f);
                     const int tile = 16, tx = (one.width + tile - 1) / tile, ty = (one.height + tile - 1) / tile;
                     render::detail::TileStats ts;
@@ -947,17 +953,15 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
                     if (!skip && !layers && aux) march(F(), F(), T());
                     if (!skip && !aux) march(F(), F(), F());
                     ASSERT_GT(ts.shaded, 1000u) << "the scene shades too little to test";
-                    const std::string what = std::string(layers ? "layers" : "no layers") + (aux ? ", depth and N" : "") +
-                                             (focus ? ", focus" : "") + (skip ? ", skip" : ", no skip");
+                    const std::string what = std::string(layers ? "layers" : "no layers") + (depth ? ", depth" : "") +
+                                             (normals ? ", N" : "") + (focus ? ", focus" : "") + (skip ? ", skip" : ", no skip");
                     EXPECT_EQ(batched.rgba, one.rgba) << what;
                     EXPECT_EQ(batched.depth, one.depth) << what;
                     EXPECT_EQ(batched.normal, one.normal) << what;
                     EXPECT_EQ(batched.albedo, one.albedo) << what;
                     EXPECT_EQ(batched.terms, one.terms) << what;
-                    if (aux) {
-                        EXPECT_EQ(batched.depth.size(), n) << what;
-                        EXPECT_EQ(batched.normal.size(), n * 3) << what;
-                    }
+                    EXPECT_EQ(batched.depth.size(), depth ? n : 0u) << what;
+                    EXPECT_EQ(batched.normal.size(), normals ? n * 3 : 0u) << what;
                 }
 }
 

@@ -10,7 +10,8 @@
 // kBatch > 1 shades that many samples of a ray at once (push, then run): the opacity, which never
 // depends on the shade, is composited sample by sample, and the colours are added in sample
 // order when the batch is shaded, so the sums are those of one sample at a time. The loop is
-// templated on the shader, on skipping and on term layers, so it carries no invariant branch.
+// templated on the shader, on skipping, on term layers and on the depth and N sums (Aux: only
+// when a plane beyond the colour is asked for), so it carries no invariant branch.
 // Tiles are independent: the image does not depend on which thread marches which tile.
 #pragma once
 #include "common/progress.h"
@@ -147,7 +148,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     float terms[shading::kMaxLevels];
     // a tile row's rays are set up first, stage by stage over the row's pixels, then marched:
     // one ray's set-up (camera ray, map to index space, two clips, lattice) is a chain of about
-    // 16 divisions and a square root, and staging lets the processor overlap the row's chains
+    // 20 divisions and a square root, and staging lets the processor overlap the row's chains
     // instead of waiting out each one (the formulas are raySpan's, so the spans are its spans)
     struct RaySetup {
         Vec3d ow, dw;

@@ -91,10 +91,15 @@ void LeafMap::buildForward()
                     const size_t i = (size_t(x) * mDim[1] + y) * mDim[2] + z;
                     if (mSlots[i] >= 0) continue;
                     const int s[3] = {int(x), int(y), int(z)};
+                    // the empty cube of radius r around the slot holds, in every octant, the
+                    // cube of side r + 1 from it: the doubling starts at the largest power of
+                    // two not above that (in wide empty space, one count per octant)
+                    uint32_t lg0 = 0;
+                    while ((2 << lg0) <= int(mRadius[i]) + 1 && (2 << lg0) <= kMaxForward) ++lg0;
                     uint32_t sides = 0;
                     for (int o = 0; o < 8; ++o) { // the cube doubles while it stays empty (box-clipped)
-                        uint32_t lg = 0;
-                        for (int m = 2; m <= kMaxForward; m *= 2) {
+                        uint32_t lg = lg0;
+                        for (int m = 2 << lg0; m <= kMaxForward; m *= 2) {
                             int b0[3], b1[3];
                             for (int a = 0; a < 3; ++a) {
                                 const bool fwd = (o >> (2 - a)) & 1;

@@ -10,10 +10,10 @@
 // leaf then reads two arrays instead of probing the tree and hashing the brick's origin, and a
 // walk in an empty slot can jump a whole empty cube around or ahead of it. Not built (empty())
 // for an empty tree or a box of more than kMaxSlots slots (a sparse volume spread wide): the walk
-// probes the tree then. Read-only after construction; 5 bytes a slot and 64 a leaf (its mask's
-// copy), and 4 more a slot for the
-// forward cubes, which are built, with the radii, only up to kMaxRadiusSlots slots (2^21: at
-// most about 19 MB in all; the summed counts, about 4 bytes a slot more, only while building).
+// probes the tree then. Read-only after construction; 5 bytes a slot and 72 a leaf (its pointer
+// and its mask's copy, beside the 5.8 KB of its density brick and record indices), and 4 more a
+// slot for the forward cubes, built with the radii only up to kMaxRadiusSlots slots (2^21: 19 MB
+// of slot tables at most; the summed counts, about 4 bytes a slot more, only while building).
 #pragma once
 #include "render/density_bricks.h"
 #include <openvdb/openvdb.h>
