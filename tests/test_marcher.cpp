@@ -536,7 +536,8 @@ TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)
     for (auto it = occ->tree().cbeginLeaf(); it; ++it) {
         const int32_t i = map.slot(it->origin().offsetBy(3, 5, 7));
         ASSERT_EQ(i, collected.number(it->origin()));
-        ASSERT_EQ(map.leaf(i), &*it);
+        for (int w = 0; w < 8; ++w) // the walk reads the leaf's mask from the map's copy
+            ASSERT_EQ(map.words(i)[w], it->getValueMask().getWord<uint64_t>(openvdb::Index(w))) << it->origin();
     }
     EXPECT_EQ(map.slot(Coord(8000, 0, 0)), -1);
     {

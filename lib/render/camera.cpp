@@ -135,12 +135,9 @@ Camera::Camera(const CameraOptions& o, const glm::dvec3& boxMin, const glm::dvec
 
 Ray Camera::ray(double px, double py) const
 {
-    const double aspect = double(mW) / double(mH);
-    const double sx = (2.0 * px / mW - 1.0) * aspect, sy = 1.0 - 2.0 * py / mH;
-    if (mOrtho) {
-        return {mEye + mOrthoHalf * (sx * mRight + sy * mUp), mForward};
-    }
-    return {mEye, glm::normalize(mForward + mTanHalf * (sx * mRight + sy * mUp))};
+    Ray r;
+    rowRays(px, py, 1, &r);
+    return r;
 }
 
 void Camera::rowRays(double px0, double py, int n, Ray* out) const

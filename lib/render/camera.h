@@ -50,9 +50,10 @@ public:
     /// anatomical frame); anatomical: world is RAS+, so views have names.
     Camera(const CameraOptions& o, const glm::dvec3& boxMin, const glm::dvec3& boxMax, const glm::dvec3& volumeUp,
            bool anatomical = false);
+    /// The ray through pixel position (px, py) (rowRays of one).
     Ray ray(double px, double py) const;
-    /// The rays through n pixel positions of one image row, out[i] = ray(px0 + i, py) bit for bit
-    /// (the row's terms are computed once, each pixel's by ray()'s own expressions).
+    /// The rays through n pixel positions of one image row, out[i] = ray(px0 + i, py) (the row's
+    /// terms are computed once).
     void rowRays(double px0, double py, int n, Ray* out) const;
     int width() const { return mW; }
     int height() const { return mH; }

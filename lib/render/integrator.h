@@ -158,7 +158,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     };
     const size_t rowMax = size_t(std::max(tile, 1));
     std::vector<RaySetup> row(rowMax);
-    std::vector<Vec3d> rowO(rowMax), rowD(rowMax), rowOi(rowMax), rowDi(rowMax);
+    std::vector<Vec3d> rowOi(rowMax), rowDi(rowMax); // the row's rays in index space
     std::vector<int64_t> rowKa(rowMax), rowK0(rowMax), rowK1(rowMax);
     std::vector<int> live(rowMax);
     std::vector<Ray> rowRays(rowMax);
@@ -170,8 +170,6 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
             for (int i = 0; i < nx; ++i) { // the camera's rays, in world and index space
                 const Ray& ray = rowRays[size_t(i)];
                 const Vec3d ow(ray.origin.x, ray.origin.y, ray.origin.z), dw(ray.dir.x, ray.dir.y, ray.dir.z);
-                rowO[size_t(i)] = ow;
-                rowD[size_t(i)] = dw;
                 // a linear map (every map but a frustum) is applied as its matrix: no virtual calls
                 rowOi[size_t(i)] = linear ? i0 + ow[0] * ix + ow[1] * iy + ow[2] * iz : xf.worldToIndex(ow);
                 rowDi[size_t(i)] = linear ? dw[0] * ix + dw[1] * iy + dw[2] * iz : xf.worldToIndex(ow + dw) - rowOi[size_t(i)];
@@ -192,8 +190,10 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
             int nrays = 0;
             for (int q = 0; q < nlive; ++q) {
                 const size_t j = size_t(live[size_t(q)]);
-                row[size_t(nrays++)] = RaySetup{rowO[j], rowD[j], RayLattice(rowOi[j], rowDi[j], dt, rowKa[j]), rowK0[j],
-                                                rowK1[j], x0 + int(j)};
+                const Ray& ray = rowRays[j];
+                row[size_t(nrays++)] = RaySetup{Vec3d(ray.origin.x, ray.origin.y, ray.origin.z),
+                                                Vec3d(ray.dir.x, ray.dir.y, ray.dir.z),
+                                                RayLattice(rowOi[j], rowDi[j], dt, rowKa[j]), rowK0[j], rowK1[j], x0 + int(j)};
             }
             for (int ri = 0; ri < nrays; ++ri) {
                 const RaySetup& rs = row[size_t(ri)];

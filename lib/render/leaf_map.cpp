@@ -56,7 +56,6 @@ LeafMap::LeafMap(const openvdb::MaskTree& occupancy, const DensityBricks& bricks
     mWords.resize(leaves.size() * 8);
     for (size_t i = 0; i < leaves.size(); ++i)
         for (int w = 0; w < 8; ++w) mWords[i * 8 + size_t(w)] = leaves[i]->getValueMask().getWord<uint64_t>(openvdb::Index(w));
-    mLeaves = std::move(leaves);
     if (slots <= kMaxRadiusSlots) {
         buildRadii();
         buildForward();

@@ -1,7 +1,7 @@
 // exshade/render/leaf_map.h — a dense index of an occupancy tree's leaves, for the lattice walk.
 // Contract: over the box of the occupancy's leaves (in leaf units, origin >> 3), slot(L) is the
-// number of the leaf at origin 8 L, or -1 where there is none (also outside the box); leaf(i) is
-// that leaf. Leaves are numbered as the DensityBricks given (brick i is leaf i), or in the tree's
+// number of the leaf at origin 8 L, or -1 where there is none (also outside the box); words(i)
+// is a copy of that leaf's value mask. Leaves are numbered as the DensityBricks given (brick i is leaf i), or in the tree's
 // order without bricks. coarseEmpty(ijk) is true when the absolute 32^3 block holding voxel ijk
 // holds no leaf; emptyRadius(ijk) is how many slots on every side of an empty slot are empty
 // too (up to 7); forwardCube(ijk, forward, lo) is the largest empty cube (up to 16 slots a side)
@@ -10,8 +10,8 @@
 // leaf then reads two arrays instead of probing the tree and hashing the brick's origin, and a
 // walk in an empty slot can jump a whole empty cube around or ahead of it. Not built (empty())
 // for an empty tree or a box of more than kMaxSlots slots (a sparse volume spread wide): the walk
-// probes the tree then. Read-only after construction; 5 bytes a slot and 72 a leaf (its pointer
-// and its mask's copy, beside the 5.8 KB of its density brick and record indices), and 4 more a
+// probes the tree then. Read-only after construction; 5 bytes a slot and 64 a leaf (its mask's
+// copy, beside the 5.8 KB of its density brick and record indices), and 4 more a
 // slot for the forward cubes, built with the radii only up to kMaxRadiusSlots slots (2^21: 19 MB
 // of slot tables at most; the summed counts, about 4 bytes a slot more, only while building).
 #pragma once
@@ -32,7 +32,7 @@ public:
     /// `bricks`: the occupancy's bricks (every leaf has one) or empty.
     LeafMap(const openvdb::MaskTree& occupancy, const DensityBricks& bricks);
 
-    bool empty() const { return mLeaves.empty(); }
+    bool empty() const { return mWords.empty(); }
 
     /// The number of the leaf holding voxel ijk, or -1.
     int32_t slot(const openvdb::Coord& ijk) const
@@ -42,7 +42,6 @@ public:
         if (x >= mDim[0] || y >= mDim[1] || z >= mDim[2]) return -1;
         return mSlots[(size_t(x) * mDim[1] + y) * mDim[2] + z];
     }
-    const Leaf* leaf(int32_t i) const { return mLeaves[size_t(i)]; }
     /// Leaf i's value mask as its 8 words (word x: the voxels of local x, bit (y << 3) | z), a
     /// copy kept in one array in leaf order: a walk entering a leaf reads 64 bytes of it rather
     /// than chasing the leaf's pointer.
@@ -105,7 +104,6 @@ private:
     std::vector<uint8_t> mRadius; ///< emptyRadius per slot (empty: not built)
     /// per slot, forwardCube's log2 side for octant o in bits [3o, 3o + 3) (empty: not built)
     std::vector<uint32_t> mForward;
-    std::vector<const Leaf*> mLeaves;
     std::vector<uint64_t> mWords; ///< 8 a leaf, in leaf order
     int mLo[3] = {0, 0, 0}, mCoarseLo[3] = {0, 0, 0};
     unsigned mDim[3] = {0, 0, 0}, mCoarseDim[3] = {0, 0, 0};
