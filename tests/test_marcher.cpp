@@ -176,23 +176,27 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
             const render::RayLattice lat(o, d, dt, k0);
             const auto want = bruteForce(*mask, lat, k0, k1);
             std::vector<int64_t> got;
-            int64_t k;
-            render::LatticePoint p;
             // in one span, and in two that meet just past a visited sample: the second begins
             // (most often) in the leaf the first left current, which the walk keeps from one
-            // begin() to the next, at a point other than the one after its last sample
-            const auto walkSpan = [&](int64_t a, int64_t b) {
+            // begin() to the next, at a point other than the one after its last sample; and in
+            // one whose visit stops at a sample (an early termination), then a span after it
+            bool pointsOk = true;
+            const auto walkSpan = [&](int64_t a, int64_t b, int64_t stopAt = INT64_MAX) {
                 walk.begin(lat, a, b);
-                while (walk.next(k, p)) {
+                walk.visit([&](int64_t k, const render::LatticePoint& p, int offset) {
                     got.push_back(k);
                     render::RayLattice::Fixed P[3];
                     lat.at(k, P);
                     const render::LatticePoint q = render::RayLattice::point(P);
-                    ASSERT_TRUE(p.cell == q.cell && p.u == q.u && p.v == q.v && p.w == q.w)
-                        << "the point returned is the lattice point itself";
-                }
+                    // the point visited is the lattice point itself, and the offset its cell's
+                    // in the leaf's 9^3 block
+                    pointsOk = pointsOk && p.cell == q.cell && p.u == q.u && p.v == q.v && p.w == q.w &&
+                               offset == render::DensityBricks::offset(p.cell & ~7, p.cell);
+                    return k >= stopAt;
+                });
             };
             walkSpan(k0, k1);
+            ASSERT_TRUE(pointsOk) << "seed " << seed << " ray " << r;
             ASSERT_EQ(got, want) << "seed " << seed << " ray " << r << " dt " << dt << (withMap ? " (map)" : "");
             if (!want.empty()) {
                 const int64_t m = std::min(k1 - 1, want[want.size() / 2] + 1);
@@ -200,6 +204,13 @@ TEST(LatticeWalk, VisitsExactlyTheSamplesInActiveCellsOnRandomRays)
                 walkSpan(k0, m);
                 walkSpan(m + 1, k1);
                 ASSERT_EQ(got, want) << "two spans, split after " << m << ": seed " << seed << " ray " << r;
+                const int64_t stop = want[want.size() / 2];
+                got.clear();
+                walkSpan(k0, k1, stop); // stops at the middle sample: the rest of the span is not visited
+                ASSERT_EQ(got, std::vector<int64_t>(want.begin(), want.begin() + std::ptrdiff_t(want.size() / 2 + 1)));
+                walkSpan(stop + 1, k1);
+                ASSERT_EQ(got, want) << "a stopped span, then the rest: seed " << seed << " ray " << r;
+                ASSERT_TRUE(pointsOk);
             }
             samples += uint64_t(k1 - k0 + 1);
             visited += got.size();
@@ -321,9 +332,9 @@ TEST(LatticeWalk, AnEmptyTreeYieldsNothingAndAFullLeafEverySample)
     render::LatticeWalk w0(empty);
     const render::RayLattice l0(Vec3d(-50, 0.5, 0.5), Vec3d(1, 0, 0), 0.5, 0);
     w0.begin(l0, 0, 200);
-    int64_t k;
-    render::LatticePoint p;
-    EXPECT_FALSE(w0.next(k, p));
+    int visited = 0;
+    w0.visit([&](int64_t, const render::LatticePoint&, int) { return ++visited, false; });
+    EXPECT_EQ(visited, 0);
 
     MaskTree full(false);
     full.sparseFill(CoordBBox(Coord(0), Coord(7)), true, true);
@@ -332,7 +343,7 @@ TEST(LatticeWalk, AnEmptyTreeYieldsNothingAndAFullLeafEverySample)
     const render::RayLattice l1(Vec3d(-10.25, 3.5, 3.5), Vec3d(1, 0, 0), 0.5, 0);
     w1.begin(l1, 0, 100);
     std::vector<int64_t> got;
-    while (w1.next(k, p)) got.push_back(k);
+    w1.visit([&](int64_t k, const render::LatticePoint&, int) { return got.push_back(k), false; });
     // x in [0, 8): t in [10.25, 18.25): k = 21 .. 36
     ASSERT_EQ(got.size(), 16u);
     EXPECT_EQ(got.front(), 21);
@@ -551,13 +562,15 @@ TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)
             dir.normalize();
             const render::RayLattice lat(Vec3d(20.0) - 60.0 * dir, dir, 0.4, 0);
             walk.begin(lat, 0, 400);
-            int64_t k;
-            render::LatticePoint p;
-            while (walk.next(k, p)) {
-                ASSERT_EQ(walk.brickNumber(), collected.number(walk.leafOrigin()));
-                ASSERT_EQ(walk.leafOrigin(), p.cell & ~7);
+            bool ok = true;
+            walk.visit([&](int64_t, const render::LatticePoint& p, int offset) {
+                ok = ok && walk.brickNumber() == collected.number(walk.leafOrigin()) &&
+                     walk.leafOrigin() == (p.cell & ~7) && walk.brick() == collected.find(walk.leafOrigin()) &&
+                     offset == render::DensityBricks::offset(walk.leafOrigin(), p.cell);
                 ++checked;
-            }
+                return false;
+            });
+            ASSERT_TRUE(ok) << "ray " << r;
         }
         EXPECT_GT(checked, 100u);
     }

@@ -96,7 +96,12 @@ public:
     /// (as every point the lattice walk returns lies in its current leaf): no range check.
     EXSHADE_ALWAYS_INLINE static float sampleInLeaf(const float* b, const openvdb::Coord& ijk, float u, float v, float w)
     {
-        const float* d = b + ((ijk[0] & 7) * kSide + (ijk[1] & 7)) * kSide + (ijk[2] & 7);
+        return sampleAt(b, ((ijk[0] & 7) * kSide + (ijk[1] & 7)) * kSide + (ijk[2] & 7), u, v, w);
+    }
+    /// The same, for the cell at `offset` in block b (offset()'s value for a cell in b's leaf).
+    EXSHADE_ALWAYS_INLINE static float sampleAt(const float* b, int offset, float u, float v, float w)
+    {
+        const float* d = b + offset;
         const float c[8] = {d[kCorner[0]], d[kCorner[1]], d[kCorner[2]], d[kCorner[3]],
                             d[kCorner[4]], d[kCorner[5]], d[kCorner[6]], d[kCorner[7]]};
         return blendCell(c, u, v, w); // Trilinear's blend

@@ -3,7 +3,7 @@
 // sample lattice t_k = k dt from the eye (render/lattice.h: fixed point, anchored at the box's
 // first lattice point, with skipping or without); with Skip the ray is clipped to the scene's
 // march box too (outside it every sample is transparent), and the lattice points sampled are
-// those LatticeWalk returns (render/traversal.h: exactly the ones in active occupancy cells),
+// those LatticeWalk visits (render/traversal.h: exactly the ones in active occupancy cells),
 // without, every one: the occupancy is built so that the points skipped have zero opacity, so
 // the image is the same. Opacity comes from the step-corrected table, colour times the shader's
 // shade; compositing is front to back with early termination at `termination`. A shader with
@@ -135,7 +135,11 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const bool linear = xf.isLinear();
     const Vec3d i0 = xf.worldToIndex(Vec3d(0.0)), ix = xf.worldToIndex(Vec3d(1, 0, 0)) - i0,
                 iy = xf.worldToIndex(Vec3d(0, 1, 0)) - i0, iz = xf.worldToIndex(Vec3d(0, 0, 1)) - i0;
+    // the smallest float whose value is at least the termination: for a float A,
+    // A >= stopAt exactly when double(A) >= termination (a float compare in the loop)
     const double termination = f.options.termination;
+    float stopAt = float(termination);
+    if (double(stopAt) < termination) stopAt = std::nextafter(stopAt, 2.0f);
     const bool depthLayer = f.options.depthLayer, normalLayer = f.options.normalLayer; // their planes exist
     const int W = camera.width(), H = camera.height();
     const size_t plane = size_t(W) * H * 3;
@@ -146,6 +150,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const int nterms = Layers ? shade.termCount() : 0;
     LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap());
     float terms[shading::kMaxLevels];
+    uint64_t nSamples = 0, nShaded = 0; // in registers, added to ts at the end
     // a tile row's rays are set up first, stage by stage over the row's pixels, then marched:
     // one ray's set-up (camera ray, map to index space, two clips, lattice) is a chain of about
     // 20 divisions and a square root, and staging lets the processor overlap the row's chains
@@ -225,31 +230,23 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                         if (Aux) sNormal += bw[j] * nb[j];
                     }
                 };
-                if (Skip) walk.begin(lattice, k0, k1);
-                int64_t k = k0 - 1;
-                RayLattice::Fixed P[3];
-                if (!Skip) lattice.at(k0, P);
-                LatticePoint p;
-                for (;;) {
-                    if (Skip) {
-                        if (!walk.next(k, p)) break;
-                    } else {
-                        if (++k > k1) break;
-                        p = RayLattice::point(P);
-                        lattice.step(P);
-                    }
+                // one sample at lattice index k, point p (with skipping, in the walk's leaf, whose
+                // brick holds its cell); true once the ray's opacity reaches the termination
+                const auto sample = [&](int64_t k, const LatticePoint& p, int offset) EXSHADE_ALWAYS_INLINE_LAMBDA {
                     const double t = double(k) * dt;
-                    // with skipping, the walk's leaf has the sample's density block (bricks)
                     float v;
                     const float* brick = Skip ? walk.brick() : nullptr;
-                    // (the walk returns only points in its leaf: the brick holds the cell)
-                    if (brick) v = DensityBricks::sampleInLeaf(brick, p.cell, p.u, p.v, p.w);
-                    else v = dens(p.cell, p.u, p.v, p.w);
-                    ++ts.samples;
+                    if (brick) {
+                        v = DensityBricks::sampleAt(brick, offset, p.u, p.v, p.w);
+                    } else {
+                        const Coord cell = p.cell; // a copy: the tree's fetch keeps no reference to p
+                        v = dens(cell, p.u, p.v, p.w);
+                    }
+                    ++nSamples;
                     const auto c = table(v);
-                    if (c[3] <= 0.0f) continue;
-                    ++ts.shaded;
-                    const SampleSite site{Skip ? walk.brickNumber() : -1, walk.leafOrigin()};
+                    if (c[3] <= 0.0f) return false;
+                    ++nShaded;
+                    const SampleSite site{Skip ? walk.brickNumber() : -1, walk.leafOrigin(), Skip ? offset : -1};
                     const float w = (1.0f - A) * c[3];
                     if constexpr (B > 1) { // the shade later, with the batch's other lanes
                         const int j = shade.push(p, t, site);
@@ -274,7 +271,18 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                         sDepth += w * float(t);
                         wDepth += w;
                     }
-                    if (A >= termination) break;
+                    return A >= stopAt;
+                };
+                if (Skip) {
+                    walk.begin(lattice, k0, k1);
+                    walk.visit(sample);
+                } else {
+                    RayLattice::Fixed P[3];
+                    lattice.at(k0, P);
+                    for (int64_t k = k0; k <= k1; ++k) {
+                        if (sample(k, RayLattice::point(P), -1)) break;
+                        lattice.step(P);
+                    }
                 }
                 if constexpr (B > 1) {
                     if (shade.pending() > 0) flush(shade);
@@ -300,6 +308,8 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
         }
         bar.add(1);
     }
+    ts.samples += nSamples;
+    ts.shaded += nShaded;
     if (Skip) ts.jumps += walk.jumps();
 }
 

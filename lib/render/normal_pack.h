@@ -60,16 +60,21 @@ public:
         levels<L>(ijk, x - float(ijk[0]), y - float(ijk[1]), z - float(ijk[2]), out, brick, origin);
     }
     /// The same, for the sample in cell ijk at fractions (u, v, w) in [0, 1).
+    /// `offset`, when >= 0, is the cell's offset in the brick (DensityBricks::offset(origin,
+    /// ijk), the cell known to lie in the brick's leaf); -1: checked here.
     template<int L>
     EXSHADE_ALWAYS_INLINE void levels(const openvdb::Coord& ijk, float u, float v, float w, openvdb::Vec3s* out,
-                                      int32_t brick = -1, const openvdb::Coord& origin = openvdb::Coord())
+                                      int32_t brick = -1, const openvdb::Coord& origin = openvdb::Coord(),
+                                      int offset = -1)
     {
         static_assert(L >= 1 && L <= 8, "1 to 8 levels");
         // L <= mPack.levels (the callers check): a record's last vector then ends at most 3
         // floats past it, inside the next record or the array's padding
         if (ijk != mCell) { // consecutive samples in one cell reuse its 8 records
             int32_t idx[8];
-            const int off = brick >= 0 && size_t(brick) < mPack.bricks ? DensityBricks::offset(origin, ijk) : -1;
+            const int off = brick >= 0 && size_t(brick) < mPack.bricks
+                                ? (offset >= 0 ? offset : DensityBricks::offset(origin, ijk))
+                                : -1;
             if (off >= 0) { // in the brick's leaf: its block holds the 8 indices
                 const int32_t* b = mPack.brickIndices.get() + size_t(brick) * DensityBricks::kSize + off;
                 for (int k = 0; k < 8; ++k) idx[k] = b[DensityBricks::kCorner[k]];

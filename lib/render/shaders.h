@@ -62,11 +62,14 @@ EXSHADE_ALWAYS_INLINE lanes::F4 exaggeratedSum4(const lanes::F4* c, const float*
     return splat(offset) + detail + splat(coef[L - 1]) * c[L - 1];
 }
 
-/// Where the marcher found a sample: the DensityBricks brick of the walk's leaf (-1: none) and
-/// that leaf's origin. A hint: shaders check that the sample's cell lies in that leaf.
+/// Where the marcher found a sample: the DensityBricks brick of the walk's leaf (-1: none),
+/// that leaf's origin, and the sample's cell's offset in that brick (DensityBricks::offset) when
+/// the marcher knows it (the walk's cell lies in its leaf), else -1. Without the offset the
+/// brick is a hint: shaders check that the sample's cell lies in that leaf.
 struct SampleSite {
     int32_t brick = -1;
     Coord origin;
+    int32_t offset = -1;
 };
 
 /// What every shader of one frame reads: fixed for the frame.
@@ -123,7 +126,7 @@ struct ShadeOneLevel {
     float operator()(const LatticePoint& p, double, const SampleSite& site, glm::vec3& n0, float*)
     {
         Vec3s g;
-        packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin);
+        packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin, site.offset);
         n0 = shadingNormal(g);
         return Toon ? shading::toon(n0, light, params) : shading::lit(n0, light, params);
     }
@@ -158,7 +161,7 @@ struct ShadeExaggerated {
     float operator()(const LatticePoint& p, double t, const SampleSite& site, glm::vec3& n0, float* terms)
     {
         Vec3s g[L];
-        packed.levels<L>(p.cell, p.u, p.v, p.w, g, site.brick, site.origin);
+        packed.levels<L>(p.cell, p.u, p.v, p.w, g, site.brick, site.origin, site.offset);
         return fromGradients(g, t, n0, terms);
     }
     /// The shade of a sample at distance t whose L blended gradients are g (the part of
@@ -185,7 +188,7 @@ struct ShadeExaggerated {
     EXSHADE_ALWAYS_INLINE int push(const LatticePoint& p, double t, const SampleSite& site)
     {
         const int j = mCount++;
-        packed.levels<L>(p.cell, p.u, p.v, p.w, mG[j], site.brick, site.origin);
+        packed.levels<L>(p.cell, p.u, p.v, p.w, mG[j], site.brick, site.origin, site.offset);
         if (focus) mF[j] = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
         return j;
     }
@@ -306,7 +309,9 @@ struct ShadePreshaded {
     EXSHADE_NOINLINE void corners(const Coord& ijk, const SampleSite& site)
     {
         int32_t idx[8];
-        const int off = site.brick >= 0 && size_t(site.brick) < pack.bricks ? DensityBricks::offset(site.origin, ijk) : -1;
+        const int off = site.brick >= 0 && size_t(site.brick) < pack.bricks
+                            ? (site.offset >= 0 ? site.offset : DensityBricks::offset(site.origin, ijk))
+                            : -1;
         if (off >= 0) {
             const int32_t* b = pack.brickIndices.get() + size_t(site.brick) * DensityBricks::kSize + off;
             for (int k = 0; k < 8; ++k) idx[k] = b[DensityBricks::kCorner[k]];
@@ -377,7 +382,7 @@ struct ShadePreshaded {
         }
         if (normalLayer) {
             Vec3s g;
-            packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin);
+            packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin, site.offset);
             n0 = shadingNormal(g);
         } else {
             n0 = glm::vec3(0.0f);

@@ -183,7 +183,7 @@ TransferFunction TransferFunction::fromFile(const std::string& path, const Value
     }
 }
 
-TransferTable::TransferTable(const TransferFunction& tf, double stepRatio, int n) : size(n)
+TransferTable::TransferTable(const TransferFunction& tf, double stepRatio, int n) : size(n), last(float(n - 1))
 {
     const auto& P = tf.points();
     double lo = P.front().x, hi = P.back().x;

@@ -63,6 +63,7 @@ private:
 struct TransferTable {
     float lo = 0, scale = 0;
     int size = 0;
+    float last = 0; ///< float(size - 1): the last entry's position
     std::vector<std::array<float, 4>> rgba; ///< size + 1 entries: the last is repeated
     std::vector<int> visiblePrefix; ///< visiblePrefix[i] = entries with alpha > 0 among [0, i)
     /// `stepRatio` = step length / reference length; alpha' = 1 - (1 - alpha)^stepRatio.
@@ -80,9 +81,10 @@ struct TransferTable {
     float position(float v) const
     {
         const float f = (v - lo) * scale;
-        // max(0, f) first, so that a NaN lands on entry 0, never on an out-of-range index (the
-        // two compile to maxss and minss: no branch)
-        return std::min(std::max(0.0f, f), float(size - 1));
+        // max(0, f) first, so that a NaN lands on entry 0, never on an out-of-range index. GCC
+        // makes the max a predicted branch; SSE's maxss instead measured 1.04x slower (the
+        // table's loads then wait for its result)
+        return std::min(std::max(0.0f, f), last);
     }
     /// Colour and opacity at v, linear between entries. rgba holds a copy of the last entry past
     /// the end, so the upper neighbour needs no bound check; the four channels blend as one vector

@@ -1,8 +1,8 @@
 // exshade/render/traversal.h — one ray's walk over its sample lattice through the occupancy tree.
 // Contract: a ray's fixed-point sample lattice (render/lattice.h), k in [k0, k1]: one lattice
 // per ray, anchored by the marcher the same way with skipping or without, so skipping changes the
-// work and never the image. next() returns, in increasing order, exactly the k whose cell (the
-// lattice point's, LatticePoint::cell) is active in the occupancy tree (render/occupancy.h):
+// work and never the image. visit() hands its visitor, in increasing order, exactly the k whose
+// cell (the lattice point's, LatticePoint::cell) is active in the occupancy tree (render/occupancy.h):
 // every non-empty cell the ray samples is visited, no empty one is. In the style of NanoVDB's
 // HDDA it walks the tree incrementally: inside the current leaf a sample costs a few integer adds
 // and one bit test (the leaf is kept, not looked up again); a sample that leaves it probes the
@@ -56,59 +56,79 @@ public:
         if (mWords) setLocal();
     }
 
-    /// The next lattice index whose cell is active, and its point; false past k1.
-    /// Inline: in the current leaf a sample costs a few register adds, a compare and a bit test
-    /// (the point is kept relative to the leaf, so "still in the leaf" is one unsigned compare and
-    /// the cell's mask word is the local x); leaving the leaf (a probe, perhaps a jump) is out of line.
-    EXSHADE_ALWAYS_INLINE bool next(int64_t& k, LatticePoint& p)
+    /// Calls visit(k, p, offset) for each lattice index k of the span whose cell is active, in
+    /// increasing order, with its point p and its cell's offset in the leaf's density brick
+    /// (DensityBricks::offset; meaningful with bricks), until visit returns true (the ray is done: its
+    /// early termination) or the span ends. Inline, and the scan of a leaf runs in locals
+    /// (registers) with the visitor inlined into it: in the current leaf a sample costs a few
+    /// register adds, a compare and a bit test (the point is kept relative to the leaf, so "still
+    /// in the leaf" is one unsigned compare and the cell's mask word is the local x); leaving the
+    /// leaf (a probe, perhaps a jump) is out of line. brick(), brickNumber() and leafOrigin() are
+    /// the visited sample's leaf's, inside visit.
+    template<class Visit>
+    EXSHADE_ALWAYS_INLINE void visit(Visit&& visit)
     {
         for (;;) {
             if (mWords) {
-                // the scan in locals (registers), written back when it finds a cell or leaves the leaf
                 const uint64_t* const words = mWords;
                 const int64_t K1 = mK1;
                 const RayLattice::Fixed SX = mS[0], SY = mS[1], SZ = mS[2];
+                const openvdb::Coord origin = mLeafOrigin;
                 int64_t K = mK;
                 RayLattice::Fixed X = mL[0], Y = mL[1], Z = mL[2];
+                bool stop = false;
                 while (K <= K1) {
                     // in the leaf: every local coordinate in [0, 8) voxels (a negative one sets the top bits)
                     if (uint64_t(X | Y | Z) >= kLeafSpan) break;
                     const int x = RayLattice::cellOf(X), y = RayLattice::cellOf(Y), z = RayLattice::cellOf(Z);
                     // bit (x << 6 | y << 3 | z): bit (y << 3 | z) of word x
                     if ((words[x] >> ((y << 3) | z)) & 1u) {
-                        k = K;
-                        p.cell = openvdb::Coord(mLeafOrigin[0] + x, mLeafOrigin[1] + y, mLeafOrigin[2] + z);
+                        LatticePoint p;
+                        p.cell = openvdb::Coord(origin[0] + x, origin[1] + y, origin[2] + z);
                         p.u = RayLattice::fraction(X);
                         p.v = RayLattice::fraction(Y);
                         p.w = RayLattice::fraction(Z);
-                        mK = K + 1;
-                        mL[0] = X + SX;
-                        mL[1] = Y + SY;
-                        mL[2] = Z + SZ;
-                        return true;
+                        // the cell's offset in the leaf's density brick (DensityBricks::offset)
+                        const int offset = (x * DensityBricks::kSide + y) * DensityBricks::kSide + z;
+                        if (visit(K, static_cast<const LatticePoint&>(p), offset)) {
+                            stop = true;
+                            break;
+                        }
                     }
-                    ++K; // an empty cell: the next sample
+                    ++K; // the next sample
                     X += SX;
                     Y += SY;
                     Z += SZ;
                 }
+                if (stop) { // the leaf stays current; begin() places the next ray's point in it
+                    mK = K + 1;
+                    mL[0] = X + SX;
+                    mL[1] = Y + SY;
+                    mL[2] = Z + SZ;
+                    return;
+                }
                 mK = K;
-                if (K > K1) return false;
+                if (K > K1) {
+                    mL[0] = X;
+                    mL[1] = Y;
+                    mL[2] = Z;
+                    return;
+                }
                 // left the leaf: the point back in absolute fixed point
                 mP[0] = X + mO[0];
                 mP[1] = Y + mO[1];
                 mP[2] = Z + mO[2];
                 mWords = nullptr;
             }
-            if (mK > mK1) return false;
+            if (mK > mK1) return;
             enterLeaf(openvdb::Coord(RayLattice::cellOf(mP[0]), RayLattice::cellOf(mP[1]), RayLattice::cellOf(mP[2])));
         }
     }
 
     uint64_t jumps() const { return mJumps; }
-    /// The density block of the leaf of the last sample next() returned (null without bricks),
-    /// and its brick number (-1 without).
-    const float* brick() const { return mBrickNo < 0 ? nullptr : mBricks->block(mBrickNo); }
+    /// The density block of the leaf of the sample being visited (null without bricks), and its
+    /// brick number (-1 without).
+    const float* brick() const { return mBrick; }
     int32_t brickNumber() const { return mBrickNo; }
     const openvdb::Coord& leafOrigin() const { return mLeafOrigin; }
 
@@ -122,7 +142,7 @@ private:
             const int32_t i = mMap->slot(ijk);
             if (i >= 0) {
                 makeCurrent(mMap->words(i), openvdb::Coord(ijk[0] & ~7, ijk[1] & ~7, ijk[2] & ~7));
-                if (mBricks) mBrickNo = i; // the map numbers leaves as the bricks do
+                if (mBricks) setBrick(i); // the map numbers leaves as the bricks do
                 return;
             }
             // the empty cube of slots around this one (its radius r slots), unless r < 2 and the
@@ -147,7 +167,7 @@ private:
         }
         if (const auto* leaf = mAcc.probeConstLeaf(ijk)) {
             makeCurrent(leaf);
-            if (mBricks) mBrickNo = mBricks->number(mLeafOrigin);
+            if (mBricks) setBrick(mBricks->number(mLeafOrigin));
             return;
         }
         jumpNode(ijk, treeNodeSide(ijk)); // a missing node (the tree holds no active tiles)
@@ -169,6 +189,11 @@ private:
         // (a multiply, not a shift: origins can be negative)
         for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) * (RayLattice::Fixed(1) << RayLattice::kFracBits);
         setLocal();
+    }
+    void setBrick(int32_t i)
+    {
+        mBrickNo = i;
+        mBrick = i < 0 ? nullptr : mBricks->block(i);
     }
     void setLocal()
     {
@@ -230,6 +255,7 @@ private:
     static constexpr uint64_t kLeafSpan = uint64_t(8) << RayLattice::kFracBits;
     const uint64_t* mWords = nullptr; ///< the current leaf's 8 mask words (null: no leaf is current)
     int32_t mBrickNo = -1;
+    const float* mBrick = nullptr; ///< brick mBrickNo's block (null: none)
     openvdb::Coord mLeafOrigin;
     RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point
     RayLattice::Fixed mL[3] = {0, 0, 0}; ///< with a current leaf, the point at mK relative to mO (mP is then stale)

@@ -181,17 +181,15 @@ std::vector<float> march(const Scene& scene, const Camera& cam, double terminati
                     fetch.shade.beginRay(ow, dw);
                     walk.begin(lattice, k0, k1);
                     float C[3] = {0, 0, 0}, A = 0.0f;
-                    int64_t k;
-                    LatticePoint p;
-                    while (walk.next(k, p)) {
+                    walk.visit([&](int64_t k, const LatticePoint& p, int) {
                         const auto c = table(fetch.density(p, walk));
-                        if (c[3] <= 0.0f) continue;
+                        if (c[3] <= 0.0f) return false;
                         const float s = fetch(p, double(k) * dt, walk);
                         const float w = (1.0f - A) * c[3];
                         for (int ch = 0; ch < 3; ++ch) C[ch] += w * c[ch] * s;
                         A += w;
-                        if (A >= termination) break;
-                    }
+                        return A >= termination;
+                    });
                     float* o = &rgba[(size_t(py) * W + px) * 4];
                     o[0] = C[0], o[1] = C[1], o[2] = C[2], o[3] = A;
                 }
