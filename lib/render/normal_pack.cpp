@@ -1,6 +1,8 @@
 #include "render/normal_pack.h"
 #include "render/block.h"
 #include <algorithm>
+#include <limits>
+#include <string>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include "common/error.h"
@@ -25,6 +27,9 @@ NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count,
     std::vector<size_t> start(leaves.leafCount() + 1, 0);
     for (size_t i = 0; i < leaves.leafCount(); ++i) start[i + 1] = start[i] + leaves.leaf(i).onVoxelCount();
     pack.voxels = start.back();
+    // records are numbered in int32 (the index tree), and the zero record takes number `voxels`
+    if (pack.voxels >= size_t(std::numeric_limits<int32_t>::max()))
+        throw Error("the normal set has " + std::to_string(pack.voxels) + " voxels, more than the renderer can index (2^31 - 1)");
     // every record is written below; then the zero record (number `voxels`, what a voxel without
     // a record reads) and 2 more Vec3s of padding, zeroed, so that a reader may load a record in
     // whole 4-float vectors (PackedTrilinear) without reading past the array's end

@@ -62,8 +62,8 @@ public:
     /// early termination) or the span ends. Inline, and the scan of a leaf runs in locals
     /// (registers) with the visitor inlined into it: in the current leaf a sample costs a few
     /// register adds, a compare and a bit test (the point is kept relative to the leaf, so "still
-    /// in the leaf" is one unsigned compare and the cell's mask word is the local x); leaving the
-    /// leaf (a probe, perhaps a jump) is out of line. brick(), brickNumber() and leafOrigin() are
+    /// in the leaf" is one unsigned compare and the cell's mask word is the local x); entering the
+    /// next leaf is inline too, its jumps out of line. brick(), brickNumber() and leafOrigin() are
     /// the visited sample's leaf's, inside visit.
     template<class Visit>
     EXSHADE_ALWAYS_INLINE void visit(Visit&& visit)
@@ -135,8 +135,9 @@ public:
 private:
     /// The sample at mK (cell ijk) left the current leaf: probe the tree at its cell; in a
     /// missing node, jump across it (mK moves past the node's last lattice point), else make its
-    /// leaf current.
-    EXSHADE_NOINLINE void enterLeaf(const openvdb::Coord& ijk)
+    /// leaf current. Inline in visit(): against a call, it measured 0.96x for the unshaded frame
+    /// and 0.98x for the shaded ones (A/B medians, VTK's ground).
+    EXSHADE_ALWAYS_INLINE void enterLeaf(const openvdb::Coord& ijk)
     {
         if (mMap) {
             const int32_t i = mMap->slot(ijk);
