@@ -98,6 +98,36 @@ TEST(Skipping, SameImageOnTheSparseScene)
     }
 }
 
+TEST(Skipping, WithoutBricksTheWalkGathersEachLeafsBlockAndTheImageIsBitIdentical)
+{
+    // over the bricks' budget the scene builds none, and the skipping marcher reads the blocks the
+    // walk gathers as it enters each leaf: the same values, so the same bits, in every plane
+    const auto st = std::make_shared<const stack::Stack>(prepStack(grids::sparseBlobs(256), 3));
+    const auto tf = render::TransferFunction::preset("auto", frameOf(*st));
+    for (int m = 0; m < 4; ++m) {
+        render::RenderOptions with, without;
+        with.model = m == 0 ? shading::Model::None : m == 1 ? shading::Model::Lit : shading::Model::Exaggerated;
+        with.preshade = m == 3;
+        without = with;
+        without.brickBytes = 0;
+        const render::Scene a(st, tf, with), b(st, tf, without);
+        ASSERT_FALSE(a.bricks().empty());
+        ASSERT_TRUE(b.bricks().empty()) << "a budget of 0 bytes builds no bricks";
+        auto co = smallCamera(96);
+        co.azimuth = 30.0 + 70.0 * m;
+        co.elevation = 20.0;
+        const render::Camera ca = render::cameraFor(a, co), cb = render::cameraFor(b, co);
+        render::RenderStats sa, sb;
+        const auto ia = render::render(a, ca, with, &sa), ib = render::render(b, cb, without, &sb);
+        EXPECT_GT(coverage(ia), 0.02);
+        EXPECT_EQ(sa.samples, sb.samples);
+        ASSERT_EQ(ia.rgba.size(), ib.rgba.size());
+        EXPECT_TRUE(ia.rgba == ib.rgba) << "model " << m;
+        EXPECT_TRUE(ia.depth == ib.depth) << "model " << m;
+        EXPECT_TRUE(ia.normal == ib.normal) << "model " << m;
+    }
+}
+
 TEST(Skipping, ATransferFunctionThatShowsNothingMarchesNoSampleAndLeavesTheImageClear)
 {
     // every value of the blobs lies below the ramp: the occupancy is empty, no ray is marched

@@ -8,7 +8,7 @@
 // build gathers anyway (Collector, fed by buildOccupancy's sink), or by gathering them again
 // (the constructor from a tree); read-only afterwards. Costs 2916 bytes per occupancy leaf, so
 // only leaves that can be visible pay; bricks that would pass `maxBytes` are not built (empty():
-// the marcher reads the tree instead).
+// the lattice walk then gathers each leaf's block as it enters it, render/traversal.h).
 #pragma once
 #include "render/occupancy.h"
 #include "render/sampler.h"

@@ -148,7 +148,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     S shade(f);
     constexpr int B = S::kBatch;
     const int nterms = Layers ? shade.termCount() : 0;
-    LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap());
+    LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap(), Skip ? &density.tree() : nullptr);
     float terms[shading::kMaxLevels];
     uint64_t nSamples = 0, nShaded = 0; // in registers, added to ts at the end
     // a tile row's rays are set up first, stage by stage over the row's pixels, then marched:
@@ -234,14 +234,12 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
                 // brick holds its cell); true once the ray's opacity reaches the termination
                 const auto sample = [&](int64_t k, const LatticePoint& p, int offset) EXSHADE_ALWAYS_INLINE_LAMBDA {
                     const double t = double(k) * dt;
+                    // with skipping, the walk's leaf has a block (a brick, or one it gathered):
+                    // no tree access, and no call in the loop (which would keep the ray's sums in
+                    // memory, every vector register being the caller's to save)
                     float v;
-                    const float* brick = Skip ? walk.brick() : nullptr;
-                    if (brick) {
-                        v = DensityBricks::sampleAt(brick, offset, p.u, p.v, p.w);
-                    } else {
-                        const Coord cell = p.cell; // a copy: the tree's fetch keeps no reference to p
-                        v = dens(cell, p.u, p.v, p.w);
-                    }
+                    if constexpr (Skip) v = DensityBricks::sampleAt(walk.brick(), offset, p.u, p.v, p.w);
+                    else v = dens(p.cell, p.u, p.v, p.w);
                     ++nSamples;
                     const auto c = table(v);
                     if (c[3] <= 0.0f) return false;

@@ -79,15 +79,16 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
     }
 
     // the density blocks the occupancy build gathers become the marcher's bricks (render/density_bricks.h;
-    // and the pack's record indices per brick, as many bytes again): none past 512 MiB, the tree is read instead
-    constexpr size_t kBrickBytes = size_t(512) << 20;
+    // and the pack's record indices per brick, as many bytes again): none past options.brickBytes
+    // (512 MiB), the walk then gathers each leaf's block when it enters it
+    const size_t brickBytes = options.brickBytes;
     {
-        DensityBricks::Collector blocks(kBrickBytes);
+        DensityBricks::Collector blocks(brickBytes);
         mOcc = buildOccupancy(d, mTable, blocks.sink());
         const bool overflowed = blocks.overflowed();
         mBricks = blocks.finish();
         if (mBricks.empty() && !overflowed && mOcc->tree().leafCount() > 0) // the background shows: none gathered
-            mBricks = DensityBricks(d, mOcc->tree(), kBrickBytes);
+            mBricks = DensityBricks(d, mOcc->tree(), brickBytes);
     }
     mLeafMap = LeafMap(mOcc->tree(), mBricks);
     // rays are clipped to the density's box and to the cells that can be visible: a sample p

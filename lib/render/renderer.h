@@ -56,6 +56,11 @@ struct RenderOptions {
     /// Fill Image::normal (else it stays empty, and pre-shading skips the exact level-0 blend it
     /// needs) and Image::depth (else empty): an image's planes only where they are written.
     bool normalLayer = true, depthLayer = true;
+    /// The most bytes the scene's density bricks may take (render/density_bricks.h; the normal
+    /// pack's record numbers per brick take as many again). Over it the scene builds none, and
+    /// the skipping marcher gathers each leaf's block as it enters it (render/traversal.h): the
+    /// same image, more work per leaf.
+    size_t brickBytes = size_t(512) << 20;
     void validate() const;
 };
 

@@ -16,6 +16,7 @@
 // larger missing node) when that cube is small and the map's coarse level has no leaf there: the
 // same samples, fewer instructions. One walker per thread (it owns an accessor); begin() starts a ray.
 #pragma once
+#include "render/block.h"
 #include "render/density_bricks.h"
 #include "render/lattice.h"
 #include "render/leaf_map.h"
@@ -24,6 +25,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
 
 namespace exshade::render {
 
@@ -31,11 +35,20 @@ class LatticeWalk {
 public:
     /// With `bricks` (built for this occupancy, not empty), brick() is the current leaf's block.
     /// With `map` (built from this occupancy and these bricks, not empty), leaves are found through it.
+    /// With `density` and no bricks (they were over their budget), brick() is the current leaf's
+    /// block gathered from `density` when the walk enters the leaf (block.h: the same values the
+    /// bricks hold), kept in a small cache of the leaves entered lately (neighbouring rays enter
+    /// the same ones), and brickNumber() is -1.
     explicit LatticeWalk(const openvdb::MaskTree& occupancy, const DensityBricks* bricks = nullptr,
-                         const LeafMap* map = nullptr)
+                         const LeafMap* map = nullptr, const openvdb::FloatTree* density = nullptr)
         : mAcc(occupancy), mBricks(bricks && !bricks->empty() ? bricks : nullptr),
           mMap(map && !map->empty() ? map : nullptr)
     {
+        if (density && !mBricks) {
+            mDensity.emplace(*density);
+            mCache.reset(new float[size_t(kCacheSlots) * DensityBricks::kSize]);
+            mCacheOrigin.assign(kCacheSlots, openvdb::Coord(1)); // never a leaf's origin (a multiple of 8)
+        }
     }
 
     /// Starts a ray: its lattice (kept by reference: it must outlive the walk) and [k0, k1].
@@ -144,6 +157,7 @@ private:
             if (i >= 0) {
                 makeCurrent(mMap->words(i), openvdb::Coord(ijk[0] & ~7, ijk[1] & ~7, ijk[2] & ~7));
                 if (mBricks) setBrick(i); // the map numbers leaves as the bricks do
+                else if (mDensity) gatherBrick();
                 return;
             }
             // the empty cube of slots around this one (its radius r slots), unless r < 2 and the
@@ -169,6 +183,7 @@ private:
         if (const auto* leaf = mAcc.probeConstLeaf(ijk)) {
             makeCurrent(leaf);
             if (mBricks) setBrick(mBricks->number(mLeafOrigin));
+            else if (mDensity) gatherBrick();
             return;
         }
         jumpNode(ijk, treeNodeSide(ijk)); // a missing node (the tree holds no active tiles)
@@ -195,6 +210,20 @@ private:
     {
         mBrickNo = i;
         mBrick = i < 0 ? nullptr : mBricks->block(i);
+    }
+    /// Without bricks: the current leaf's block, from the cache or gathered into it.
+    EXSHADE_NOINLINE void gatherBrick()
+    {
+        const openvdb::Coord& o = mLeafOrigin;
+        const uint32_t h = (uint32_t(o[0] >> 3) * 73856093u) ^ (uint32_t(o[1] >> 3) * 19349663u) ^ (uint32_t(o[2] >> 3) * 83492791u);
+        const size_t slot = h & uint32_t(kCacheSlots - 1);
+        float* b = mCache.get() + slot * DensityBricks::kSize;
+        if (mCacheOrigin[slot] != o) {
+            gatherBlock(*mDensity, o, *reinterpret_cast<float(*)[9][9][9]>(b));
+            mCacheOrigin[slot] = o;
+        }
+        mBrickNo = -1;
+        mBrick = b;
     }
     void setLocal()
     {
@@ -256,7 +285,11 @@ private:
     static constexpr uint64_t kLeafSpan = uint64_t(8) << RayLattice::kFracBits;
     const uint64_t* mWords = nullptr; ///< the current leaf's 8 mask words (null: no leaf is current)
     int32_t mBrickNo = -1;
-    const float* mBrick = nullptr; ///< brick mBrickNo's block (null: none)
+    const float* mBrick = nullptr; ///< brick mBrickNo's block, or the gathered one (null: none)
+    static constexpr int kCacheSlots = 256; ///< gathered blocks kept (2.9 KB each), direct-mapped by origin
+    std::optional<openvdb::tree::ValueAccessor<const openvdb::FloatTree>> mDensity; ///< without bricks
+    std::unique_ptr<float[]> mCache;
+    std::vector<openvdb::Coord> mCacheOrigin; ///< the origin of the leaf each slot holds
     openvdb::Coord mLeafOrigin;
     RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point
     RayLattice::Fixed mL[3] = {0, 0, 0}; ///< with a current leaf, the point at mK relative to mO (mP is then stale)
