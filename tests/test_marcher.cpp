@@ -17,6 +17,7 @@
 #include <limits>
 #include <random>
 #include <set>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -326,6 +327,20 @@ TEST(LeafMap, AnEmptySlotsRadiusIsTheLargestEmptyCubeAroundIt)
     }
 }
 
+TEST(Termination, TheFloatStopIsTheDoubleTestForEveryFloatAroundIt)
+{
+    // the marcher compares its float opacity with stopOpacity(t) instead of with t in double
+    for (double t : {0.998, 1.0 - 255.0 / 32767.0, 0.9, 0.75, 0.5000001, 1.0, 0.99999999}) {
+        const float s = render::detail::stopOpacity(t);
+        EXPECT_GE(double(s), t);
+        EXPECT_LT(double(std::nextafter(s, 0.0f)), t) << "the smallest such float";
+        float a = s;
+        for (int i = 0; i < 40; ++i) a = std::nextafter(a, 0.0f);
+        for (int i = 0; i < 80; ++i, a = std::nextafter(a, 2.0f))
+            ASSERT_EQ(a >= s, double(a) >= t) << "t " << t << " a " << a;
+    }
+}
+
 TEST(LatticeWalk, AnEmptyTreeYieldsNothingAndAFullLeafEverySample)
 {
     MaskTree empty(false);
@@ -573,6 +588,42 @@ TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)
             ASSERT_TRUE(ok) << "ray " << r;
         }
         EXPECT_GT(checked, 100u);
+    }
+    // without bricks, a walk given the density gathers each leaf's block as it enters it: the
+    // bricks' very values, through the tree or a LeafMap, after many more leaves than its cache
+    // has slots (the active 128^3 tile alone holds 4096 leaves), and no brick number
+    {
+        const render::LeafMap bare(occ->tree(), render::DensityBricks());
+        ASSERT_FALSE(bare.empty());
+        for (const render::LeafMap* m : {static_cast<const render::LeafMap*>(nullptr), &bare}) {
+            render::LatticeWalk walk(occ->tree(), nullptr, m, &d->tree());
+            std::mt19937 rr(17);
+            std::uniform_real_distribution<double> uu(-1.0, 1.0);
+            std::set<std::tuple<int, int, int>> leaves;
+            size_t checked = 0;
+            bool ok = true;
+            for (int r = 0; r < 300; ++r) {
+                Vec3d dir(uu(rr), uu(rr), uu(rr));
+                if (dir.length() < 1e-3) continue;
+                dir.normalize();
+                const Vec3d centre = r % 2 ? Vec3d(0.0) : Vec3d(190.0, 60.0, 60.0);
+                const render::RayLattice lat(centre - 150.0 * dir, dir, 0.4, 0);
+                walk.begin(lat, 0, 750);
+                walk.visit([&](int64_t, const render::LatticePoint& p, int offset) {
+                    const Coord o = walk.leafOrigin();
+                    const float* want = collected.find(o);
+                    ok = ok && walk.brickNumber() == -1 && walk.brick() && want && o == (p.cell & ~7) &&
+                         std::equal(want, want + render::DensityBricks::kSize, walk.brick()) &&
+                         offset == render::DensityBricks::offset(o, p.cell);
+                    leaves.insert({o[0], o[1], o[2]});
+                    ++checked;
+                    return !ok;
+                });
+                ASSERT_TRUE(ok) << "ray " << r << (m ? " (map)" : " (tree)");
+            }
+            EXPECT_GT(checked, 2000u);
+            EXPECT_GT(leaves.size(), 300u) << "more leaves than the cache's 256 slots";
+        }
     }
     // a cell outside the leaf is refused, not read past the block
     float v = 0.0f;

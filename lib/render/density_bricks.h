@@ -93,7 +93,7 @@ public:
         return true;
     }
     /// The sample in cell ijk at fractions (u, v, w), the cell known to lie in block b's leaf
-    /// (as every point the lattice walk returns lies in its current leaf): no range check.
+    /// (as every point the lattice walk visits lies in its current leaf): no range check.
     EXSHADE_ALWAYS_INLINE static float sampleInLeaf(const float* b, const openvdb::Coord& ijk, float u, float v, float w)
     {
         return sampleAt(b, ((ijk[0] & 7) * kSide + (ijk[1] & 7)) * kSide + (ijk[2] & 7), u, v, w);

@@ -109,6 +109,15 @@ inline bool raySpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& inde
     return !marchBox || cutSpan(o, d, dt, *marchBox, ka, k0, k1);
 }
 
+/// The smallest float whose value is at least `termination` (a finite double): for every float A,
+/// A >= stopOpacity(termination) exactly when double(A) >= termination.
+inline float stopOpacity(double termination)
+{
+    float f = float(termination); // the nearest float, below or above
+    if (double(f) < termination) f = std::nextafter(f, INFINITY);
+    return f;
+}
+
 struct TileStats {
     uint64_t samples = 0, shaded = 0, jumps = 0;
 };
@@ -135,11 +144,7 @@ void marchTiles(const FrameContext& f, const Camera& camera, const tbb::blocked_
     const bool linear = xf.isLinear();
     const Vec3d i0 = xf.worldToIndex(Vec3d(0.0)), ix = xf.worldToIndex(Vec3d(1, 0, 0)) - i0,
                 iy = xf.worldToIndex(Vec3d(0, 1, 0)) - i0, iz = xf.worldToIndex(Vec3d(0, 0, 1)) - i0;
-    // the smallest float whose value is at least the termination: for a float A,
-    // A >= stopAt exactly when double(A) >= termination (a float compare in the loop)
-    const double termination = f.options.termination;
-    float stopAt = float(termination);
-    if (double(stopAt) < termination) stopAt = std::nextafter(stopAt, 2.0f);
+    const float stopAt = stopOpacity(f.options.termination); // a float compare in the loop
     const bool depthLayer = f.options.depthLayer, normalLayer = f.options.normalLayer; // their planes exist
     const int W = camera.width(), H = camera.height();
     const size_t plane = size_t(W) * H * 3;

@@ -29,7 +29,7 @@ NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count,
     pack.voxels = start.back();
     // records are numbered in int32 (the index tree), and the zero record takes number `voxels`
     if (pack.voxels >= size_t(std::numeric_limits<int32_t>::max()))
-        throw Error("the normal set has " + std::to_string(pack.voxels) + " voxels, more than the renderer can index (2^31 - 1)");
+        throw Error("the normal set has " + std::to_string(pack.voxels) + " voxels, 2^31 - 1 or more: more than the renderer can number");
     // every record is written below; then the zero record (number `voxels`, what a voxel without
     // a record reads) and 2 more Vec3s of padding, zeroed, so that a reader may load a record in
     // whole 4-float vectors (PackedTrilinear) without reading past the array's end

@@ -41,12 +41,13 @@ public:
     /// the same ones), and brickNumber() is -1.
     explicit LatticeWalk(const openvdb::MaskTree& occupancy, const DensityBricks* bricks = nullptr,
                          const LeafMap* map = nullptr, const openvdb::FloatTree* density = nullptr)
-        : mAcc(occupancy), mBricks(bricks && !bricks->empty() ? bricks : nullptr),
-          mMap(map && !map->empty() ? map : nullptr)
+        : mAcc(occupancy), mMap(map && !map->empty() ? map : nullptr)
     {
+        // bricks hold every leaf of the occupancy or are not used (the walk then gathers blocks)
+        if (bricks && !bricks->empty() && bricks->count() == occupancy.leafCount()) mBricks = bricks;
         if (density && !mBricks) {
             mDensity.emplace(*density);
-            mCache.reset(new float[size_t(kCacheSlots) * DensityBricks::kSize]);
+            mCache.reset(new Block[kCacheSlots]);
             mCacheOrigin.assign(kCacheSlots, openvdb::Coord(1)); // never a leaf's origin (a multiple of 8)
         }
     }
@@ -69,17 +70,17 @@ public:
         if (mWords) setLocal();
     }
 
-    /// Calls visit(k, p, offset) for each lattice index k of the span whose cell is active, in
-    /// increasing order, with its point p and its cell's offset in the leaf's density brick
-    /// (DensityBricks::offset; meaningful with bricks), until visit returns true (the ray is done: its
-    /// early termination) or the span ends. Inline, and the scan of a leaf runs in locals
+    /// Calls fn(k, p, offset) for each lattice index k of the span whose cell is active, in
+    /// increasing order, with its point p and its cell's offset in its leaf's 9^3 block
+    /// (DensityBricks::offset), until fn returns true (the ray is done: its early termination)
+    /// or the span ends. Inline, and the scan of a leaf runs in locals
     /// (registers) with the visitor inlined into it: in the current leaf a sample costs a few
     /// register adds, a compare and a bit test (the point is kept relative to the leaf, so "still
     /// in the leaf" is one unsigned compare and the cell's mask word is the local x); entering the
     /// next leaf is inline too, its jumps out of line. brick(), brickNumber() and leafOrigin() are
-    /// the visited sample's leaf's, inside visit.
+    /// the visited sample's leaf's, inside fn.
     template<class Visit>
-    EXSHADE_ALWAYS_INLINE void visit(Visit&& visit)
+    EXSHADE_ALWAYS_INLINE void visit(Visit&& fn)
     {
         for (;;) {
             if (mWords) {
@@ -103,7 +104,7 @@ public:
                         p.w = RayLattice::fraction(Z);
                         // the cell's offset in the leaf's density brick (DensityBricks::offset)
                         const int offset = (x * DensityBricks::kSide + y) * DensityBricks::kSide + z;
-                        if (visit(K, static_cast<const LatticePoint&>(p), offset)) {
+                        if (fn(K, static_cast<const LatticePoint&>(p), offset)) {
                             stop = true;
                             break;
                         }
@@ -113,7 +114,8 @@ public:
                     Y += SY;
                     Z += SZ;
                 }
-                if (stop) { // the leaf stays current; begin() places the next ray's point in it
+                if (stop) { // the leaf stays current; begin() places the next ray's point in it (a
+                    // visit() without begin() would go on after the sample it stopped at)
                     mK = K + 1;
                     mL[0] = X + SX;
                     mL[1] = Y + SY;
@@ -121,12 +123,7 @@ public:
                     return;
                 }
                 mK = K;
-                if (K > K1) {
-                    mL[0] = X;
-                    mL[1] = Y;
-                    mL[2] = Z;
-                    return;
-                }
+                if (K > K1) return;
                 // left the leaf: the point back in absolute fixed point
                 mP[0] = X + mO[0];
                 mP[1] = Y + mO[1];
@@ -139,8 +136,8 @@ public:
     }
 
     uint64_t jumps() const { return mJumps; }
-    /// The density block of the leaf of the sample being visited (null without bricks), and its
-    /// brick number (-1 without).
+    /// The 9^3 density block of the leaf of the sample being visited (a brick, or the one the walk
+    /// gathered; null with neither bricks nor a density), and its brick number (-1 without bricks).
     const float* brick() const { return mBrick; }
     int32_t brickNumber() const { return mBrickNo; }
     const openvdb::Coord& leafOrigin() const { return mLeafOrigin; }
@@ -217,13 +214,12 @@ private:
         const openvdb::Coord& o = mLeafOrigin;
         const uint32_t h = (uint32_t(o[0] >> 3) * 73856093u) ^ (uint32_t(o[1] >> 3) * 19349663u) ^ (uint32_t(o[2] >> 3) * 83492791u);
         const size_t slot = h & uint32_t(kCacheSlots - 1);
-        float* b = mCache.get() + slot * DensityBricks::kSize;
         if (mCacheOrigin[slot] != o) {
-            gatherBlock(*mDensity, o, *reinterpret_cast<float(*)[9][9][9]>(b));
+            gatherBlock(*mDensity, o, mCache[slot]);
             mCacheOrigin[slot] = o;
         }
         mBrickNo = -1;
-        mBrick = b;
+        mBrick = &mCache[slot][0][0][0];
     }
     void setLocal()
     {
@@ -239,10 +235,10 @@ private:
 
     /// Moves mK past the last lattice point inside the empty, D-aligned cube holding ijk (the
     /// cell of the point at mK), and mP to the point at the new mK (the first past that one).
-    void jumpNode(const openvdb::Coord& ijk, int D) { jumpBox(ijk & ~(D - 1), D); }
+    EXSHADE_NOINLINE void jumpNode(const openvdb::Coord& ijk, int D) { jumpBox(ijk & ~(D - 1), D); }
 
     /// The same for the empty cube of side D at lo, which holds the cell of the point at mK.
-    void jumpBox(const openvdb::Coord& lo, int D)
+    EXSHADE_NOINLINE void jumpBox(const openvdb::Coord& lo, int D)
     {
         const openvdb::Vec3d& o = mLat->origin();
         const openvdb::Vec3d& d = mLat->dir();
@@ -277,7 +273,7 @@ private:
     }
 
     openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
-    const DensityBricks* mBricks;
+    const DensityBricks* mBricks = nullptr;
     const LeafMap* mMap;
     using LeafMask = openvdb::MaskTree::LeafNodeType::NodeMaskType;
     static_assert(LeafMask::WORD_COUNT == 8, "a leaf's mask is 8 words of 64 bits, one per local x");
@@ -288,7 +284,8 @@ private:
     const float* mBrick = nullptr; ///< brick mBrickNo's block, or the gathered one (null: none)
     static constexpr int kCacheSlots = 256; ///< gathered blocks kept (2.9 KB each), direct-mapped by origin
     std::optional<openvdb::tree::ValueAccessor<const openvdb::FloatTree>> mDensity; ///< without bricks
-    std::unique_ptr<float[]> mCache;
+    using Block = float[DensityBricks::kSide][DensityBricks::kSide][DensityBricks::kSide];
+    std::unique_ptr<Block[]> mCache;
     std::vector<openvdb::Coord> mCacheOrigin; ///< the origin of the leaf each slot holds
     openvdb::Coord mLeafOrigin;
     RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point

@@ -166,7 +166,7 @@ std::vector<float> march(const Scene& scene, const Camera& cam, double terminati
     std::vector<float> rgba(size_t(W) * H * 4, 0.0f);
     tbb::parallel_for(tbb::blocked_range<int>(0, tx * ty), [&](const tbb::blocked_range<int>& r) {
         auto fetch = make(); // by value (guaranteed elision): the thread's own
-        LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap());
+        LatticeWalk walk(scene.occupancy().tree(), &scene.bricks(), &scene.leafMap(), &scene.stack().density->tree());
         for (int ti = r.begin(); ti != r.end(); ++ti) {
             const int x0 = (ti % tx) * tile, y0 = (ti / tx) * tile;
             for (int py = y0; py < std::min(H, y0 + tile); ++py)
