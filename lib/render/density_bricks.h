@@ -79,6 +79,11 @@ public:
         if ((lx | ly | lz) > 7u) return -1;
         return int((lx * kSide + ly) * kSide + lz);
     }
+    /// offset(origin, ijk), unless `known` (a caller's offset of ijk in that leaf, or -1) says it.
+    static int offset(const openvdb::Coord& origin, const openvdb::Coord& ijk, int known)
+    {
+        return known >= 0 ? known : offset(origin, ijk);
+    }
     /// Corner k = (dx << 2) | (dy << 1) | dz of a cell, as an offset in a block.
     static constexpr int kCorner[8] = {0, 1, kSide, kSide + 1, kSide * kSide, kSide * kSide + 1, kSide * kSide + kSide,
                                        kSide * kSide + kSide + 1};

@@ -72,9 +72,7 @@ public:
         // floats past it, inside the next record or the array's padding
         if (ijk != mCell) { // consecutive samples in one cell reuse its 8 records
             int32_t idx[8];
-            const int off = brick >= 0 && size_t(brick) < mPack.bricks
-                                ? (offset >= 0 ? offset : DensityBricks::offset(origin, ijk))
-                                : -1;
+            const int off = brick >= 0 && size_t(brick) < mPack.bricks ? DensityBricks::offset(origin, ijk, offset) : -1;
             if (off >= 0) { // in the brick's leaf: its block holds the 8 indices
                 const int32_t* b = mPack.brickIndices.get() + size_t(brick) * DensityBricks::kSize + off;
                 for (int k = 0; k < 8; ++k) idx[k] = b[DensityBricks::kCorner[k]];

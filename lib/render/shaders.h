@@ -309,9 +309,7 @@ struct ShadePreshaded {
     EXSHADE_NOINLINE void corners(const Coord& ijk, const SampleSite& site)
     {
         int32_t idx[8];
-        const int off = site.brick >= 0 && size_t(site.brick) < pack.bricks
-                            ? (site.offset >= 0 ? site.offset : DensityBricks::offset(site.origin, ijk))
-                            : -1;
+        const int off = site.brick >= 0 && size_t(site.brick) < pack.bricks ? DensityBricks::offset(site.origin, ijk, site.offset) : -1;
         if (off >= 0) {
             const int32_t* b = pack.brickIndices.get() + size_t(site.brick) * DensityBricks::kSize + off;
             for (int k = 0; k < 8; ++k) idx[k] = b[DensityBricks::kCorner[k]];
