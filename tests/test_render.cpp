@@ -104,10 +104,9 @@ TEST(Skipping, WithoutBricksTheWalkGathersEachLeafsBlockAndTheImageIsBitIdentica
     // walk gathers as it enters each leaf: the same values, so the same bits, in every plane
     const auto st = std::make_shared<const stack::Stack>(prepStack(grids::sparseBlobs(256), 3));
     const auto tf = render::TransferFunction::preset("auto", frameOf(*st));
-    for (int m = 0; m < 4; ++m) {
+    for (int m = 0; m < 3; ++m) {
         render::RenderOptions with, without;
         with.model = m == 0 ? shading::Model::None : m == 1 ? shading::Model::Lit : shading::Model::Exaggerated;
-        with.preshade = m == 3;
         without = with;
         without.brickBytes = 0;
         const render::Scene a(st, tf, with), b(st, tf, without);
@@ -730,185 +729,39 @@ TEST(Layers, DepthAndNormalPlanesExistOnlyWhenAskedForAndChangeNoOtherPixel)
 {
     // the renderer allocates and fills an image's depth and N planes only for a writer that
     // writes them (RenderOptions::depthLayer, normalLayer); without them every other plane holds
-    // the same bits, for every model, pre-shading included
+    // the same bits, for every model
     const auto s = prepStack(grids::sample(grids::torus(), {48, 48, 48}), 4);
-    for (auto model : {shading::Model::None, shading::Model::Lit, shading::Model::Exaggerated})
-        for (bool preshade : {false, true}) {
-            if (preshade && model != shading::Model::Exaggerated) continue;
-            render::RenderOptions all, bare;
-            all.model = bare.model = model;
-            all.preshade = bare.preshade = preshade;
-            bare.depthLayer = bare.normalLayer = false;
-            const auto a = renderStack(s, all, smallCamera(96)), b = renderStack(s, bare, smallCamera(96));
-            const std::string what = shading::modelName(model) + (preshade ? " --preshade" : "");
-            EXPECT_EQ(a.rgba, b.rgba) << what;
-            EXPECT_GT(coverage(a), 0.05) << what;
-            ASSERT_EQ(a.depth.size(), a.rgba.size() / 4) << what;
-            ASSERT_EQ(a.normal.size(), a.rgba.size() / 4 * 3) << what;
-            EXPECT_GT(*std::max_element(a.depth.begin(), a.depth.end()), 0.0f) << what;
-            if (model != shading::Model::None) { // unlit samples have no normal (the N plane stays 0)
-                EXPECT_GT(*std::max_element(a.normal.begin(), a.normal.end()), 0.5f) << what;
-            }
-            EXPECT_TRUE(b.depth.empty()) << what;
-            EXPECT_TRUE(b.normal.empty()) << what;
-            // either plane alone holds the bits it holds beside the other
-            render::RenderOptions depthOnly = all, normalOnly = all;
-            depthOnly.normalLayer = false;
-            normalOnly.depthLayer = false;
-            const auto d = renderStack(s, depthOnly, smallCamera(96)), n = renderStack(s, normalOnly, smallCamera(96));
-            EXPECT_EQ(d.depth, a.depth) << what;
-            EXPECT_EQ(n.normal, a.normal) << what;
-            EXPECT_TRUE(d.normal.empty() && n.depth.empty()) << what;
-            // a writer asked for a plane the image lacks refuses, and writes nothing
-            const std::string out = tst::tempDir("layers") + "/bare.exr";
-            image::ExrOptions eo;
-            eo.depth = true;
-            EXPECT_THROW(image::writeExr(out, b, eo), Error) << what;
-            EXPECT_FALSE(tst::exists(out)) << what;
+    for (auto model : {shading::Model::None, shading::Model::Lit, shading::Model::Exaggerated}) {
+        render::RenderOptions all, bare;
+        all.model = bare.model = model;
+        bare.depthLayer = bare.normalLayer = false;
+        const auto a = renderStack(s, all, smallCamera(96)), b = renderStack(s, bare, smallCamera(96));
+        const std::string what = shading::modelName(model);
+        EXPECT_EQ(a.rgba, b.rgba) << what;
+        EXPECT_GT(coverage(a), 0.05) << what;
+        ASSERT_EQ(a.depth.size(), a.rgba.size() / 4) << what;
+        ASSERT_EQ(a.normal.size(), a.rgba.size() / 4 * 3) << what;
+        EXPECT_GT(*std::max_element(a.depth.begin(), a.depth.end()), 0.0f) << what;
+        if (model != shading::Model::None) { // unlit samples have no normal (the N plane stays 0)
+            EXPECT_GT(*std::max_element(a.normal.begin(), a.normal.end()), 0.5f) << what;
         }
-}
-
-TEST(Preshade, TheSameImageWithSkippingOrWithoutAndOnAnyThreadCount)
-{
-    // a voxel's shade depends on its record alone: which thread computes it, and whether the walk's
-    // brick or the tree gave its record number, cannot change a bit
-    const auto s = prepStack(grids::sample(grids::torus(), {64, 64, 64}), 4);
-    for (int levels : {1, 4})
-        for (bool focus : {false, true}) {
-            if (focus && levels == 1) continue; // one level has no scale terms for a focus to fade
-            render::RenderOptions on, off;
-            on.shade.levels = off.shade.levels = levels;
-            on.preshade = off.preshade = true;
-            off.skip = false;
-            if (focus) on.focus = off.focus = glm::dvec3(0.3, 0.2, 0.0);
-            render::Image one, all, noSkip;
-            tbb::task_arena single(1), four(4); // four threads even where the machine has fewer cores
-            single.execute([&] { one = renderStack(s, on, smallCamera(160)); });
-            four.execute([&] { all = renderStack(s, on, smallCamera(160)); });
-            noSkip = renderStack(s, off, smallCamera(160));
-            const std::string what = std::to_string(levels) + " level(s)" + (focus ? ", with focus" : "");
-            EXPECT_EQ(one.rgba, all.rgba) << what;
-            EXPECT_EQ(all.rgba, noSkip.rgba) << what;
-            EXPECT_GT(coverage(all), 0.05) << what;
-        }
-}
-
-TEST(Preshade, OnlyTheColourDiffersFromTheExactPathAndItConvergesToItAsTheVoxelsShrink)
-{
-    // Blending the voxels' shades instead of shading the blended normals (Gouraud against Phong)
-    // errs by the shade's curvature across a cell: on a smooth sphere the difference must fall
-    // as the voxels shrink (second order: about 4x a halving), with a point of interest too (its
-    // falloff scales the pairs' D parts). The N layer is the exact path's normal, bit for bit.
-    for (int levels : {2, 4})
-        for (bool focus : {false, true}) {
-            std::vector<double> err;
-            for (int n : {24, 48, 96}) {
-                const auto s = prepStack(grids::sample(grids::sphere(), {n, n, n}), 4);
-                render::RenderOptions exact, pre;
-                exact.shade.levels = pre.shade.levels = levels;
-                if (focus) { // a radius of a third of the sphere: the detail fades across the picture
-                    exact.focus = pre.focus = glm::dvec3(0.3, 0.3, 0.3);
-                    exact.focusRadius = pre.focusRadius = 0.2;
-                }
-                pre.preshade = true;
-                const auto a = renderStack(s, exact, smallCamera(192)), b = renderStack(s, pre, smallCamera(192));
-                EXPECT_EQ(a.normal, b.normal);
-                EXPECT_GT(coverage(a), 0.2);
-                err.push_back(rmsDiff(a, b));
-                std::printf("preshade, %d levels%s, at %d^3: rms difference from the exact path %.3g\n", levels,
-                            focus ? " with focus" : "", n, err.back());
-            }
-            EXPECT_GT(err[0], 1e-4) << "the two paths differ: the test measures something";
-            for (size_t i = 0; i + 1 < err.size(); ++i) EXPECT_GT(err[i] / err[i + 1], 3.0) << "halving " << i << ": second order";
-        }
-}
-
-namespace {
-
-/// Calls body(f, p, voxel, trial) for `trials` random lights (drawn from rng) with each of the two
-/// light projections: frames of 4-level exaggerated shading on a small sphere's scene, with the
-/// voxel pre-shader each builds.
-template<class Body>
-void forEachVoxelFrame(int trials, std::mt19937& rng, Body&& body)
-{
-    const auto s = prepStack(grids::sample(grids::sphere(), {16, 16, 16}), 4);
-    render::RenderOptions ro;
-    const render::Scene scene(std::make_shared<const stack::Stack>(s), render::TransferFunction::preset("auto", frameOf(s)), ro);
-    std::normal_distribution<float> g(0.0f, 1.0f);
-    for (bool unitLight : {false, true})
-        for (int trial = 0; trial < trials; ++trial) {
-            shading::Params p = ro.shade;
-            p.levels = 4;
-            p.normalizeLight = unitLight;
-            p.combine = shading::Combine(trial % 3); // soft, clamp, normalize in turn
-            const render::detail::FrameContext f{scene, ro, p, glm::normalize(glm::vec3(g(rng), g(rng), g(rng)))};
-            const render::detail::VoxelExaggerated<4> voxel(f);
-            body(f, p, voxel, trial);
-        }
-}
-
-} // namespace
-
-TEST(Preshade, AVoxelsPairGivesTheExactShadeOfItsNormalsAtAnyFalloff)
-{
-    // clamp(S - (1 - f) D) of one voxel's pair against shading::exaggerated at detail scale f,
-    // the exact path's formula, on random normals, lights and falloffs, both light projections
-    std::mt19937 rng(7);
-    std::normal_distribution<float> g(0.0f, 1.0f);
-    std::uniform_real_distribution<float> u(0.0f, 1.0f);
-    auto unit = [&] { return glm::normalize(glm::vec3(g(rng), g(rng), g(rng))); };
-    double worst = 0, spread = 0;
-    forEachVoxelFrame(2000, rng, [&](const render::detail::FrameContext& f, const shading::Params& p,
-                                     const render::detail::VoxelExaggerated<4>& voxel, int) {
-            glm::vec3 n[4];
-            openvdb::Vec3s rec[4];
-            for (int i = 0; i < 4; ++i) {
-                n[i] = unit();
-                const float len = 0.1f + 3.0f * u(rng); // any gradient length: the shader normalizes
-                rec[i] = openvdb::Vec3s(-n[i].x * len, -n[i].y * len, -n[i].z * len); // normals are negated gradients
-            }
-            float S, D;
-            voxel(rec, S, D);
-            const float fall = u(rng);
-            const float pre = std::clamp(S - (1.0f - fall) * D, p.ambient, 1.0f);
-            const float exact = shading::exaggerated(n, f.light, p, fall);
-            worst = std::max(worst, double(std::fabs(pre - exact)));
-            spread += std::fabs(D);
-        });
-    EXPECT_LT(worst, 1e-5);
-    EXPECT_GT(spread, 100.0) << "the scale terms' part was not zero: the falloff had something to fade";
-}
-
-TEST(Preshade, FourVoxelsInLanesGetTheBitsOfTheOneVoxelFormula)
-{
-    // VoxelExaggerated::four shades 4 records at once (pre-shading's batched misses): lane j must
-    // hold the bits of the scalar formula on record j alone (shadingNormal, exaggeratedTerms and
-    // the sums in fromGradients' order), for 4 different records, one of them a zero gradient
-    std::mt19937 rng(11);
-    std::normal_distribution<float> g(0.0f, 1.0f);
-    int differing = 0;
-    forEachVoxelFrame(500, rng, [&](const render::detail::FrameContext& f, const shading::Params& p,
-                                    const render::detail::VoxelExaggerated<4>& voxel, int trial) {
-            openvdb::Vec3s recs[4][4];
-            for (int j = 0; j < 4; ++j)
-                for (int i = 0; i < 4; ++i)
-                    recs[j][i] = j == 3 && trial % 5 == 0 ? openvdb::Vec3s(0.0f) : openvdb::Vec3s(g(rng), g(rng), g(rng));
-            const openvdb::Vec3s* ptrs[4] = {recs[0], recs[1], recs[2], recs[3]};
-            float S[4], D[4];
-            voxel.four(ptrs, S, D);
-            for (int j = 0; j < 4; ++j) {
-                glm::vec3 n[4];
-                float c[4];
-                for (int i = 0; i < 4; ++i) n[i] = render::detail::shadingNormal(recs[j][i]);
-                shading::exaggeratedTerms(n, f.light, p, c, 4);
-                float detail;
-                const float ref = shading::combineTerms<float>(c, voxel.comb, 4, 1.0f, detail);
-                EXPECT_EQ(S[j], ref) << "lane " << j << ", trial " << trial;
-                EXPECT_EQ(D[j], detail) << "lane " << j << ", trial " << trial;
-                if (j > 0 && S[j] != S[0]) ++differing;
-            }
-        });
-    EXPECT_GT(differing, 2000) << "the lanes held different records";
+        EXPECT_TRUE(b.depth.empty()) << what;
+        EXPECT_TRUE(b.normal.empty()) << what;
+        // either plane alone holds the bits it holds beside the other
+        render::RenderOptions depthOnly = all, normalOnly = all;
+        depthOnly.normalLayer = false;
+        normalOnly.depthLayer = false;
+        const auto d = renderStack(s, depthOnly, smallCamera(96)), n = renderStack(s, normalOnly, smallCamera(96));
+        EXPECT_EQ(d.depth, a.depth) << what;
+        EXPECT_EQ(n.normal, a.normal) << what;
+        EXPECT_TRUE(d.normal.empty() && n.depth.empty()) << what;
+        // a writer asked for a plane the image lacks refuses, and writes nothing
+        const std::string out = tst::tempDir("layers") + "/bare.exr";
+        image::ExrOptions eo;
+        eo.depth = true;
+        EXPECT_THROW(image::writeExr(out, b, eo), Error) << what;
+        EXPECT_FALSE(tst::exists(out)) << what;
+    }
 }
 
 namespace {
@@ -1017,7 +870,7 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
                     o.skip = skip;
                     if (focus) o.focus = glm::dvec3(0, 0, 0), o.focusRadius = 4.0;
                     const render::Image batched = render::render(scene, cam, o);
-                    render::detail::FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(o.light)))), 0u};
+                    render::detail::FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(o.light))))};
                     f.params.levels = 4;
                     render::Image one;
                     one.width = cam.width(), one.height = cam.height();
@@ -1053,21 +906,6 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
                     EXPECT_EQ(batched.depth.size(), depth ? n : 0u) << what;
                     EXPECT_EQ(batched.normal.size(), normals ? n * 3 : 0u) << what;
                 }
-}
-
-TEST(Preshade, OtherModelsAndTermLayersAreRefused)
-{
-    render::RenderOptions o;
-    o.preshade = true;
-    for (auto model : {shading::Model::None, shading::Model::Lit, shading::Model::Toon}) {
-        o.model = model;
-        EXPECT_THROW(o.validate(), UsageError) << shading::modelName(model);
-    }
-    o.model = shading::Model::Exaggerated;
-    o.termLayers = true;
-    EXPECT_THROW(o.validate(), UsageError) << "a blended shade has no terms";
-    o.termLayers = false;
-    EXPECT_NO_THROW(o.validate());
 }
 
 TEST(Look, ShadeFractionsAndFormCorrelationAreMeasuredOnTheEffectiveShade)

@@ -390,7 +390,7 @@ TEST(RenderCli, RepeatedRendersWriteTheSameImageAndReportBothTimes)
     // timed): the image written is the one a single render writes, and --verbose reports the
     // first render apart from the median of the others
     // (pre-shading too: each render is a frame of its own, with its own stamp for the voxel shades)
-    for (const std::string mode : {"", " --preshade --depth --normals"}) {
+    for (const std::string mode : {"", " --depth --normals"}) {
         const std::string one = dir() + "/rep1.exr", five = dir() + "/rep5.exr";
         std::string log;
         ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + one + " --res 40,32 --float --quiet" + mode, &log), 0) << log;

@@ -25,11 +25,6 @@ void RenderOptions::validate() const
     if (focus && !(std::isfinite((*focus).x) && std::isfinite((*focus).y) && std::isfinite((*focus).z)))
         throw UsageError("--focus must be a finite point");
     if (!(termination > 0.5 && termination <= 1.0)) throw UsageError("--termination must be in (0.5, 1]");
-    // (lit reads one level: blending its voxels' shades measured no faster than shading the blend)
-    if (preshade && model != shading::Model::Exaggerated)
-        throw UsageError("--preshade applies to exaggerated shading, not " + shading::modelName(model));
-    if (preshade && termLayers)
-        throw UsageError("--preshade blends whole shades, so it has no term layers: drop --layers or --preshade");
 }
 
 double RenderOptions::focusRadiusFor(const Scene& scene) const
@@ -189,9 +184,7 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
                     std::to_string(o.level));
     if (o.model == shading::Model::Exaggerated && (scene.normals().levels < nlev || scene.normals().firstLevel != 0))
         throw Error("render: the scene was not built for exaggerated shading with " + std::to_string(nlev) + " levels");
-    // pre-shading's stamp: the voxel shades the threads' tables keep are this frame's only
-    FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(camera.toWorld(glm::normalize(o.light)))),
-                   o.preshade ? ShadeCache::newFrame() : 0u};
+    FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(camera.toWorld(glm::normalize(o.light))))};
     f.params.levels = nlev;
     const int W = camera.width(), H = camera.height();
 
@@ -216,12 +209,8 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& o, R
     case shading::Model::Lit: marchSkip<ShadeOneLevel<false>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Toon: marchSkip<ShadeOneLevel<true>, false>(f, camera, img, tstats, bar, tx, ty, kTile); break;
     case shading::Model::Exaggerated:
-        if (o.preshade)
-            marchLevels<ShadePreshaded, false>(f, camera, img, tstats, bar, tx, ty, kTile,
-                                                std::make_integer_sequence<int, shading::kMaxLevels>());
-        else
-            marchLevels<ShadeExaggerated, true>(f, camera, img, tstats, bar, tx, ty, kTile,
-                                                std::make_integer_sequence<int, shading::kMaxLevels>());
+        marchLevels<ShadeExaggerated, true>(f, camera, img, tstats, bar, tx, ty, kTile,
+                                            std::make_integer_sequence<int, shading::kMaxLevels>());
         break;
     }
     bar.finish();

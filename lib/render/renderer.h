@@ -48,13 +48,8 @@ struct RenderOptions {
     /// r for a frame of `scene`: focusRadius, or its default when 0.
     double focusRadiusFor(const Scene& scene) const;
     bool termLayers = false;                  ///< exaggerated: fill Image::albedo and Image::terms
-    /// Exaggerated: shade each voxel once per frame and blend the shades of a sample's
-    /// cell (render/shade_cache.h), instead of shading the blended normals: approximate, faster
-    /// or slower than the exact path by the scene (docs/BENCHMARKS.md charts its error against
-    /// its time). No term layers.
-    bool preshade = false;
-    /// Fill Image::normal (else it stays empty, and pre-shading skips the exact level-0 blend it
-    /// needs) and Image::depth (else empty): an image's planes only where they are written.
+    /// Fill Image::normal (else it stays empty) and Image::depth (else empty): an image's planes
+    /// only where they are written.
     bool normalLayer = true, depthLayer = true;
     /// The most bytes the scene's density bricks may take (render/density_bricks.h; the normal
     /// pack's record numbers per brick take as many again). Over it the scene builds none, and

@@ -12,7 +12,6 @@
 #include "render/normal_pack.h"
 #include "render/renderer.h"
 #include "render/sampler.h"
-#include "render/shade_cache.h"
 #include "common/lanes.h"
 #include "shading/shading.h"
 #include <openvdb/openvdb.h>
@@ -66,7 +65,6 @@ struct FrameContext {
     const RenderOptions& options;
     shading::Params params; ///< with the level count resolved
     glm::vec3 light;        ///< world space, unit
-    uint32_t stamp = 0;     ///< pre-shading: this frame's ShadeCache stamp
 };
 
 /// The shaders, one type per model, so the marcher's inner loop has no branch on the model.
@@ -211,167 +209,6 @@ private:
     Vec3s mG[kBatch][L];
     float mF[kBatch] = {1.0f, 1.0f, 1.0f, 1.0f};
     int mCount = 0;
-};
-
-/// One voxel's pre-shading pair {S, D} (render/shade_cache.h) for exaggerated shading of L
-/// levels, from its record: S = its shade before the clamp (shading::combineTerms, no falloff), D = the scale
-/// terms' part of it.
-template<int L>
-struct VoxelExaggerated {
-    shading::Params params;
-    glm::vec3 light;
-    shading::Combination comb;
-    explicit VoxelExaggerated(const FrameContext& f) : params(f.params), light(f.light), comb(shading::combination(f.params))
-    {
-        if (params.levels != L) throw std::logic_error("VoxelExaggerated: level count mismatch");
-    }
-    void operator()(const Vec3s* rec, float& S, float& D) const
-    {
-        const Vec3s* const recs[4] = {rec, rec, rec, rec};
-        float s4[4], d4[4];
-        four(recs, s4, d4);
-        S = s4[0];
-        D = d4[0];
-    }
-    /// The pairs of 4 records at once, lane j from recs[j]: each lane's normals by shadingNormal's
-    /// operations (shadingNormals4) and its terms by exaggeratedTerms' (the same template body),
-    /// combined by combineTerms with no falloff, in 4-float lanes (common/lanes.h: each lane gets
-    /// the bits of the scalar formulas).
-    EXSHADE_ALWAYS_INLINE void four(const Vec3s* const recs[4], float S[4], float D[4]) const
-    {
-        using lanes::F4;
-        F4 n[L][3];
-        shadingNormals4<L>(recs, n);
-        F4 c[L];
-        shading::exaggeratedTermsOf<F4>(n, light, params, c, L);
-        F4 detail;
-        const F4 s = shading::combineTerms<F4>(c, comb, L, lanes::splat(1.0f), detail);
-        std::memcpy(S, &s, sizeof s);
-        std::memcpy(D, &detail, sizeof detail);
-    }
-};
-
-/// Pre-shaded exaggerated shading of L levels (RenderOptions::preshade): the trilinear blend of
-/// the sample's cell's 8 voxel shades (VoxelExaggerated<L>), each computed once and kept in the
-/// thread's ShadeCache table. The normal for the N layer is the exact path's (level 0's blended
-/// gradient), computed only when the layer is asked for (RenderOptions::normalLayer).
-template<int L>
-struct ShadePreshaded {
-    static constexpr bool kNormals = true;
-    static constexpr int kBatch = 1;
-    static constexpr bool kScaleTerms = L > 1; ///< one level has no scale terms for a focus to fade
-    const NormalPack& pack;
-    VoxelExaggerated<L> voxel;
-    PackedTrilinear packed; ///< the N layer's normal
-    tree::ValueAccessor<const Int32Tree> acc;
-    ShadeCache::Entry* table;
-    uint32_t stamp;
-    float ambient;
-    bool partial = false; ///< the current cell has voxels without a record (H[k] = 0)
-    bool normalLayer, focus;
-    Vec3d focusPoint, origin, dir;
-    double invTwoR2 = 0.0;
-    Coord cell{INT32_MIN, INT32_MIN, INT32_MIN};
-    float S[8], D[8], H[8]; ///< the cell's pairs, and 1 where a voxel has a record (else 0, its pair 0)
-
-    explicit ShadePreshaded(const FrameContext& f)
-        : pack(packHolding(f, 0, L)), voxel(f), packed(pack), acc(pack.index->tree()), table(ShadeCache::table()),
-          stamp(f.stamp), ambient(f.params.ambient), normalLayer(f.options.normalLayer),
-          focus(kScaleTerms && bool(f.options.focus))
-    {
-        if (stamp == 0) throw std::logic_error("ShadePreshaded: the frame has no ShadeCache stamp");
-        if (focus) {
-            focusPoint = Vec3d(f.options.focus->x, f.options.focus->y, f.options.focus->z);
-            const double r = f.options.focusRadiusFor(f.scene);
-            invTwoR2 = 1.0 / (2.0 * r * r);
-        }
-    }
-    int termCount() const { return 0; }
-    void beginRay(const Vec3d& o, const Vec3d& d) { origin = o; dir = d; }
-
-    /// The 8 voxel shades of cell ijk: the record numbers from the walk's brick when the cell lies
-    /// in it (else from the pack's tree), each pair from the thread's table or computed into it.
-    EXSHADE_NOINLINE void corners(const Coord& ijk, const SampleSite& site)
-    {
-        int32_t idx[8];
-        const int off = site.brick >= 0 && size_t(site.brick) < pack.bricks ? DensityBricks::offset(site.origin, ijk, site.offset) : -1;
-        if (off >= 0) {
-            const int32_t* b = pack.brickIndices.get() + size_t(site.brick) * DensityBricks::kSize + off;
-            for (int k = 0; k < 8; ++k) idx[k] = b[DensityBricks::kCorner[k]];
-        } else {
-            fetchCell(acc, ijk, idx);
-        }
-        // every corner's entry probed first; the misses' records are then read and shaded 4 at
-        // a time, their loads issued together instead of each waiting behind the last one's shade
-        partial = false;
-        int miss[8], nm = 0;
-        for (int k = 0; k < 8; ++k) {
-            const int32_t r = idx[k];
-            H[k] = r < 0 ? 0.0f : 1.0f;
-            if (r < 0) {
-                S[k] = D[k] = 0.0f;
-                partial = true;
-                continue;
-            }
-            const ShadeCache::Entry& e = table[uint32_t(r) & ShadeCache::kMask];
-            if (e.record != r || e.stamp != stamp) {
-                miss[nm++] = k;
-                continue;
-            }
-            S[k] = e.s;
-            D[k] = e.d;
-        }
-        const size_t stride = size_t(pack.levels);
-        for (int b = 0; b < nm; b += 4) {
-            const int n = std::min(4, nm - b);
-            const Vec3s* recs[4];
-            for (int j = 0; j < 4; ++j) // idle lanes repeat the first
-                recs[j] = &pack.records[size_t(idx[miss[b + (j < n ? j : 0)]]) * stride];
-            float s4[4], d4[4];
-            voxel.four(recs, s4, d4);
-            for (int j = 0; j < n; ++j) {
-                const int k = miss[b + j];
-                S[k] = s4[j];
-                D[k] = d4[j];
-                // two corners whose records share a slot: the later one keeps it (both got their pair)
-                ShadeCache::Entry& e = table[uint32_t(idx[k]) & ShadeCache::kMask];
-                e.record = idx[k];
-                e.stamp = stamp;
-                e.s = s4[j];
-                e.d = d4[j];
-            }
-        }
-    }
-
-    float operator()(const LatticePoint& p, double t, const SampleSite& site, glm::vec3& n0, float*)
-    {
-        if (p.cell != cell) {
-            corners(p.cell, site);
-            cell = p.cell;
-        }
-        const float u = p.u, v = p.v, w = p.w;
-        // over the voxels with a record only (their weights renormalized): a voxel outside the
-        // normal set lends no shade, as it lends the exact path's blended gradient no direction;
-        // a cell with none shades as zero normals do (every term 0: the offset)
-        const float h = partial ? blendCell(H, u, v, w) : 1.0f;
-        float s = voxel.comb.offset;
-        if (h > 0.0f) {
-            s = blendCell(S, u, v, w);
-            if (kScaleTerms && focus) {
-                const float f = float(std::exp(-(origin + t * dir - focusPoint).lengthSqr() * invTwoR2));
-                s -= (1.0f - f) * blendCell(D, u, v, w);
-            }
-            if (partial) s /= h;
-        }
-        if (normalLayer) {
-            Vec3s g;
-            packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin, site.offset);
-            n0 = shadingNormal(g);
-        } else {
-            n0 = glm::vec3(0.0f);
-        }
-        return std::clamp(s, ambient, 1.0f);
-    }
 };
 
 } // namespace exshade::render::detail

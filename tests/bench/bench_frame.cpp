@@ -6,7 +6,7 @@
 // only ratios of interleaved runs mean anything.
 // Usage: bench_frame STACK.vdb TF SHADING THREADS ROUNDS [vtk|default]
 //   TF: a transfer function argument (a preset name or a JSON file); SHADING: none, lit, toon or
-//   exaggerated, or exaggerated+preshade (--preshade); vtk: VTK's camera of bench_peers.py (default: exshade's framing).
+//   exaggerated; vtk: VTK's camera of bench_peers.py (default: exshade's framing).
 //   EXSHADE_TERMINATION (optional): the early-termination opacity (--termination; default exshade-render's).
 #include "tests/bench/vtk_ground.h"
 #include "render/renderer.h"
@@ -38,10 +38,7 @@ int main(int argc, char** argv)
         const auto vf = ValueFrame::of(st->info.thresholdLo, st->info.p99, st->info.valueMin, st->info.valueMax);
         const auto tf = TransferFunction::fromArgument(argv[2], vf);
         RenderOptions ro; // exshade-render's defaults, as its CLI resolves them
-        const std::string pre = "+preshade"; // exaggerated+preshade: RenderOptions::preshade
-        const bool preshade = shading.size() > pre.size() && shading.compare(shading.size() - pre.size(), pre.size(), pre) == 0;
-        ro.model = shading::parseModel(preshade ? shading.substr(0, shading.size() - pre.size()) : shading);
-        ro.preshade = preshade;
+        ro.model = shading::parseModel(shading);
         ro.step = 0.5;
         if (const char* e = std::getenv("EXSHADE_TERMINATION")) ro.termination = std::atof(e); // validated by Scene
         ro.depthLayer = ro.normalLayer = false; // exshade-render without --depth and --normals

@@ -269,7 +269,7 @@ int main(int argc, char** argv)
     CameraOptions co;
     if (vtkCamera) bench::useVtkGround(co); // VTK's ground (bench_peers.py)
     const Camera cam = cameraFor(scene, co);
-    FrameContext f{scene, ro, ro.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(ro.light)))), 0u};
+    FrameContext f{scene, ro, ro.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(ro.light))))};
 
     Timer t;
     NanoGrids grids;

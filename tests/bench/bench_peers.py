@@ -149,11 +149,9 @@ def main():
     for rep in range(REPEATS):
         for g, (name, excam, tf, vtkargs) in enumerate(grounds):
             add((g, "vtk", "on"), vtk(vtkargs + ["--shade", "on"]))
-            # the last round's exact and pre-shaded images stay for their diff below
+            # the last round's images stay for the termination diff below
             add((g, "ex", "exaggerated"), exshade(stack, excam + ["--shading", "exaggerated"], tf, "exact-%d.exr" % g))
             add((g, "ex", "lit"), exshade(stack, excam + ["--shading", "lit"], tf))
-            add((g, "ex", "exaggerated --preshade"),
-                exshade(stack, excam + ["--shading", "exaggerated", "--preshade"], tf, "preshade-%d.exr" % g))
             # the same models stopping where VTK's rays stop (its early termination)
             add((g, "ex", "exaggerated" + VTK_STOP), exshade(stack, excam + ["--shading", "exaggerated"] + VTK_STOP_ARGS,
                                                             tf, "vtkstop-%d.exr" % g))
@@ -181,11 +179,11 @@ def main():
     print("| ground | VTK mode | VTK frame s | VTK first frame s | exshade model | exshade frame s | exshade build + first frame s | "
           "exshade / VTK (frame) | target | M samples (shaded) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5, "exaggerated --preshade": 0.5}
+    targets = {"exaggerated": 0.5, "lit": 0.4, "none": 0.5}
     for m in ("exaggerated", "lit", "none"):
         targets[m + VTK_STOP] = targets[m]
     for g, (name, _, _, _) in enumerate(grounds):
-        for vmode, models in (("on", ("exaggerated", "exaggerated --preshade", "lit", "exaggerated" + VTK_STOP,
+        for vmode, models in (("on", ("exaggerated", "lit", "exaggerated" + VTK_STOP,
                                       "lit" + VTK_STOP)), ("off", ("none", "none" + VTK_STOP))):
             vf, v1 = med((g, "vtk", vmode), "frame"), med((g, "vtk", vmode), "first")
             for m in models:
@@ -203,18 +201,6 @@ def main():
     print("\nvdb_render (`-cpus 0`: all) prints no thread count; its processes used %s CPU-seconds a wall-second "
           "(median; the grid's reading, on one thread, included)." %
           " and ".join("%.2f" % med((g, "vdb_render"), "cores") for g in range(len(grounds))))
-    # pre-shading's error: the last round's pre-shaded image against its exact one, each ground
-    # (oiiotool --diff over all 512x512 pixels and channels, the clear background included; the
-    # EXR values are halves)
-    print("\n| ground | exact frame s | --preshade frame s | exact / preshade | RMS difference | PSNR dB | max difference |")
-    print("|---|---|---|---|---|---|---|")
-    for g, (name, _, _, _) in enumerate(grounds):
-        d = subprocess.run(["oiiotool", os.path.join(WORK, "exact-%d.exr" % g), os.path.join(WORK, "preshade-%d.exr" % g),
-                            "--diff"], capture_output=True, text=True).stdout
-        ef, pf = med((g, "ex", "exaggerated"), "render"), med((g, "ex", "exaggerated --preshade"), "render")
-        print("| %s | %.4f | %.4f | %.2f | %.4f | %.1f | %.3f |" % (
-            name, ef, pf, ef / pf, number(r"RMS error = ([\d.eE+-]+)", d), number(r"Peak SNR = ([\d.eE+-]+)", d),
-            number(r"Max error\s*= ([\d.eE+-]+)", d)))
     # stopping where VTK stops: the last round's exaggerated image at exshade's default termination
     # against the one at VTK's (at most 1 - 0.99222 of a pixel is left out, premultiplied)
     print("\n| ground | exaggerated frame s, termination 0.998 | at %.4f | ratio | RMS difference | max difference |" %

@@ -66,9 +66,6 @@ cli::CommandLine commandLine(Cli& c)
               shading::modelName(r.model));
     cl.number("--exaggeration", "A", "soft-toon gain a of the scale terms and of toon shading", sp.exaggeration, 1e-3, 1000);
     cl.number("--level", "I", "lit and toon: shade with normal level I; level 0 is the gradient", r.level, 0, shading::kMaxLevels - 1);
-    cl.flag("--preshade", "exaggerated: shade each voxel once per frame and blend the shades (approximate; "
-                          "faster or slower than the exact path by the scene: docs/BENCHMARKS.md charts its "
-                          "error and time); no --layers", r.preshade);
     cl.option("--levels", "N", "normal levels used by exaggerated shading",
               [&c](const std::string& v) { c.levels = int(parseInt("--levels", v, 1, shading::kMaxLevels)); },
               "all in the stack");
@@ -110,8 +107,7 @@ cli::CommandLine commandLine(Cli& c)
     cl.number("--step", "S", "sample spacing in voxels", r.step, 0.01, 16);
     cl.flag("--no-skip", "march every sample (no empty-space skipping)", [&r] { r.skip = false; });
     cl.number("--termination", "A", "early ray termination: a ray stops once its opacity reaches A, in (0.5, 1] (1: "
-                                    "only where it is fully opaque; what it leaves out is at most 1 - A of a pixel; "
-                                    "VTK's CPU ray caster stops at 0.9922)",
+                                    "only where it is fully opaque; what it leaves out is at most 1 - A of a pixel)",
               r.termination, 0.5, 1.0);
     cl.number("--threads", "N", "worker threads, 0 = all cores", c.threads, 0, 1024);
 
@@ -161,13 +157,17 @@ cli::CommandLine commandLine(Cli& c)
                         "where nothing clips; soft bends the terms' sum)",
             r.termLayers);
     cl.text("--grid", "NAME", "plain .vdb input (not a stack): the float grid", c.grid, "the first");
+    cl.flag("--verbose", "print load, build, render and write times and samples per second", c.verbose);
+    cl.flag("--quiet", "print nothing but errors", c.quiet);
+    cl.helpFlag("-h,--help", "this text");
+    cl.section("developer (benchmarks and tests; the image is the same)");
     cl.option("--repeat", "N", "render each frame N times in this process and write the last (benchmarking: with "
                                "--verbose, render is the median of the renders after the first, as a renderer's later "
                                "frames are timed, and first is the first, which in a fresh process also faults in its image's memory)",
               [&c](const std::string& v) { c.repeat = int(parseInt("--repeat", v, 1, 1000)); });
-    cl.flag("--verbose", "print load, build, render and write times and samples per second", c.verbose);
-    cl.flag("--quiet", "print nothing but errors", c.quiet);
-    cl.helpFlag("-h,--help", "this text");
+    cl.option("--brick-budget", "MIB", "the most memory the density bricks may take (default 512); over it the "
+                                       "marcher gathers each leaf's block as it enters it: the same image, more work",
+              [&r](const std::string& v) { r.brickBytes = size_t(parseInt("--brick-budget", v, 0, 1 << 20)) << 20; });
     return cl;
 }
 
@@ -206,7 +206,7 @@ Cli parse(int argc, char** argv)
     }
     c.render.normalLayer = c.exr.normal; // the N and Z layers are computed only when written
     c.render.depthLayer = c.exr.depth;
-    c.render.validate();                  // the model's options together (--preshade's), before any file is read
+    c.render.validate();                  // the model's options together, before any file is read
     if (c.camera.view && !c.elevationGiven) c.camera.elevation = 0.0; // a named view is canonical
     c.camera.validate();
     return c;
