@@ -2,7 +2,7 @@
 // through render::TransferFunction::fromFile, then the baked table the renderer uses and a sweep
 // of evaluations. (The reader tells the two formats apart by their shape; the seed corpora differ.)
 #include "fuzz_common.h"
-#include "render/transfer_function.h"
+#include "render/scene/transfer_function.h"
 
 using namespace exshade;
 

@@ -18,6 +18,12 @@ exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepar
                 DEPS exshade_classify exshade_gradient)
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
 exshade_library(image SOURCES image/image_io.cpp image/look.cpp DEPS exshade_io OpenEXR::OpenEXR PNG::PNG)
-exshade_library(render SOURCES render/transfer_function.cpp render/camera.cpp render/occupancy.cpp render/density_bricks.cpp render/leaf_map.cpp render/normal_pack.cpp
-                               render/renderer.cpp
+# render/: scene/ (built once per scene), march/ (a ray's lattice and walks), shade/ (one shader a
+# model), integrate/ (the compositing loop; each model's marchers in their own translation unit)
+exshade_library(render SOURCES render/camera.cpp render/renderer.cpp
+                               render/scene/transfer_function.cpp render/scene/occupancy.cpp render/scene/density_bricks.cpp
+                               render/scene/leaf_map.cpp render/scene/normal_pack.cpp render/scene/scene.cpp
+                               render/integrate/march_one_level.cpp render/integrate/march_exaggerated_12.cpp
+                               render/integrate/march_exaggerated_34.cpp render/integrate/march_exaggerated_56.cpp
+                               render/integrate/march_exaggerated_78.cpp
                 DEPS exshade_shading exshade_stack exshade_image nlohmann_json::nlohmann_json)

@@ -313,7 +313,7 @@ render::Image renderVolume(const io::Volume& vol, shading::Model model)
     auto st = std::make_shared<const stack::Stack>(stack::prepare(vol, po).stack);
     render::RenderOptions ro;
     ro.model = model;
-    ro.shade.levels = model == shading::Model::Exaggerated ? 3 : 0;
+    ro.levels = ro.shade.levels = model == shading::Model::Exaggerated ? 3 : 0;
     const auto tf = render::TransferFunction::preset("auto", render::ValueFrame::of(0.2, 1.0, 0.0, 1.0));
     const render::Scene scene(st, tf, ro);
     // one explicit world camera for all (the default camera depends on the frame, tested apart)

@@ -1,15 +1,15 @@
 // The marcher's concepts, each against a brute-force reference on synthetic data:
-// the occupancy tree (render/occupancy.h), the lattice walk over it (render/traversal.h) and the
-// normal pack (render/normal_pack.h) and the density bricks (render/density_bricks.h).
-#include "render/density_bricks.h"
-#include "render/integrator.h"
-#include "render/lattice.h"
-#include "render/leaf_map.h"
-#include "render/normal_pack.h"
-#include "render/occupancy.h"
-#include "render/transfer_function.h"
-#include "render/sampler.h"
-#include "render/traversal.h"
+// the occupancy tree (render/scene/occupancy.h), the lattice walk over it (render/march/walk.h) and the
+// normal pack (render/scene/normal_pack.h) and the density bricks (render/scene/density_bricks.h).
+#include "render/scene/density_bricks.h"
+#include "render/integrate/march_models.h"
+#include "render/march/lattice.h"
+#include "render/scene/leaf_map.h"
+#include "render/scene/normal_pack.h"
+#include "render/scene/occupancy.h"
+#include "render/scene/transfer_function.h"
+#include "render/march/sampler.h"
+#include "render/march/walk.h"
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
 #include <algorithm>

@@ -3,9 +3,9 @@
 #include "common/progress.h"
 #include "image/image_io.h"
 #include "image/look.h"
-#include "render/integrator.h"
+#include "render/integrate/march_models.h"
 #include "render/renderer.h"
-#include "render/shaders.h"
+#include "render/shade/exaggerated.h"
 #include "shading/shading.h"
 #include "stack/prepare.h"
 #include "support/testing.h"
@@ -622,7 +622,7 @@ render::RenderOptions layered(int levels)
     ro.model = shading::Model::Exaggerated;
     ro.termLayers = true;
     ro.shade.combine = shading::Combine::Normalize; // the clamp never acts: the layers rebuild the image exactly
-    ro.shade.levels = levels;
+    ro.levels = ro.shade.levels = levels;
     ro.shade.weights = {1.0f, 0.5f, 2.0f};
     return ro;
 }
@@ -781,7 +781,7 @@ void expectBatchEqualsOneByOne(const render::Scene& scene, const render::RenderO
     const openvdb::Vec3d o(-5, 3, 40), d(0.3, -0.2, -0.9);
     one.beginRay(o, d);
     batch.beginRay(o, d);
-    const render::detail::SampleSite site{-1, openvdb::Coord()}; // no brick: the pack's tree
+    const render::SampleSite site{-1, openvdb::Coord()}; // no brick: the pack's tree
     for (int trial = 0; trial < trials; ++trial) {
         const int n = lanes(rng);
         render::LatticePoint pts[4];
@@ -836,11 +836,35 @@ TEST(Shading, TheBatchedShaderGivesEachLaneTheUnbatchedShadesBits)
 
 namespace {
 
-/// The exaggerated shader with batching off: the integrator takes its one-sample path.
+/// The exaggerated shader in batches of one, each sample shaded by its one-sample path
+/// (operator(): the scalar body) instead of the 4-float lanes.
 template<int L>
 struct OneByOne : render::detail::ShadeExaggerated<L> {
+    using Base = render::detail::ShadeExaggerated<L>;
     static constexpr int kBatch = 1;
-    using render::detail::ShadeExaggerated<L>::ShadeExaggerated;
+    using Base::Base;
+    int push(const render::LatticePoint& p, double t, const render::SampleSite& site)
+    {
+        mP = p, mT = t, mSite = site, mCount = 1;
+        return 0;
+    }
+    int pending() const { return mCount; }
+    void run(float* s, glm::vec3* n0, float (*terms)[1])
+    {
+        glm::vec3 n;
+        float t[shading::kMaxLevels];
+        s[0] = (*this)(mP, mT, mSite, n, t);
+        if (n0) n0[0] = n;
+        if (terms)
+            for (int i = 0; i < L; ++i) terms[i][0] = t[i];
+        mCount = 0;
+    }
+
+private:
+    render::LatticePoint mP;
+    double mT = 0.0;
+    render::SampleSite mSite;
+    int mCount = 0;
 };
 
 } // namespace
@@ -870,8 +894,9 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
                     o.skip = skip;
                     if (focus) o.focus = glm::dvec3(0, 0, 0), o.focusRadius = 4.0;
                     const render::Image batched = render::render(scene, cam, o);
-                    render::detail::FrameContext f{scene, o, o.shade, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(o.light))))};
-                    f.params.levels = 4;
+                    shading::Params p = o.shade;
+                    p.levels = 4;
+                    const render::detail::FrameContext f{scene, o, p, glm::vec3(glm::normalize(cam.toWorld(glm::normalize(o.light))))};
                     render::Image one;
                     one.width = cam.width(), one.height = cam.height();
                     const size_t n = size_t(one.width) * one.height;
@@ -880,12 +905,15 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
                     if (normals) one.normal.assign(n * 3, 0.0f);
                     if (layers) one.termCount = 4, one.albedo.assign(n * 3, 0.0f), one.terms.assign(n * 3 * 4, 0.0f);
                     const int tile = 16, tx = (one.width + tile - 1) / tile, ty = (one.height + tile - 1) / tile;
-                    render::detail::TileStats ts;
+                    render::detail::FrameStats stats;
                     Progress bar("test", uint64_t(tx) * ty, false);
-                    const tbb::blocked_range<int> all(0, tx * ty);
+                    const render::detail::FrameJob job{scene, o, f, cam, one, tx, tile};
                     const auto march = [&](auto skipC, auto layersC, auto auxC) {
-                        render::detail::marchTiles<OneByOne<4>, decltype(skipC)::value, decltype(layersC)::value,
-                                                   decltype(auxC)::value>(f, cam, all, tx, tile, one, ts, bar);
+                        constexpr bool L = decltype(layersC)::value, A = decltype(auxC)::value;
+                        if constexpr (decltype(skipC)::value)
+                            render::detail::marchTiles<render::LatticeWalk, OneByOne<4>, L, A>(job, stats, bar);
+                        else
+                            render::detail::marchTiles<render::DenseWalk, OneByOne<4>, L, A>(job, stats, bar);
                     };
                     using T = std::true_type;
                     using F = std::false_type;
@@ -895,7 +923,9 @@ TEST(Shading, TheBatchingIntegratorMakesTheOneSampleIntegratorsImage)
                     if (!skip && layers) march(F(), T(), T());
                     if (!skip && !layers && aux) march(F(), F(), T());
                     if (!skip && !aux) march(F(), F(), F());
-                    ASSERT_GT(ts.shaded, 1000u) << "the scene shades too little to test";
+                    uint64_t shaded = 0;
+                    for (const auto& t : stats) shaded += t.shaded;
+                    ASSERT_GT(shaded, 1000u) << "the scene shades too little to test";
                     const std::string what = std::string(layers ? "layers" : "no layers") + (depth ? ", depth" : "") +
                                              (normals ? ", N" : "") + (focus ? ", focus" : "") + (skip ? ", skip" : ", no skip");
                     EXPECT_EQ(batched.rgba, one.rgba) << what;
@@ -1213,7 +1243,7 @@ TEST(Scene, LitAndToonReadTheLevelTheSceneWasBuiltForAndNoOther)
             EXPECT_THROW(render::render(e, cam, o), Error) << "the exaggerated scene does not begin with level " << level;
             render::RenderOptions one = o;
             one.model = shading::Model::Exaggerated;
-            one.shade.levels = 1;
+            one.levels = one.shade.levels = 1;
             EXPECT_THROW(render::render(a, cam, one), Error) << "level " << level << " taken for level 0";
         }
 }

@@ -212,15 +212,26 @@ EXSHADE_ALWAYS_INLINE T combineTerms(const T* c, const Combination& k, int level
     return b + detail;
 }
 
-/// Exaggerated shading (Rusinkiewicz et al. 2006, eqs. 3-4 of Joshi & Rheingans): the scale
-/// terms and the base coat combined by combineTerms, `detailScale` the point-of-interest falloff.
+/// Exaggerated shading (Rusinkiewicz et al. 2006, eqs. 3-4 of Joshi & Rheingans) of normals by
+/// axis n[i][a] (unit or zero), for T = float or lanes::F4: the terms into c (exaggeratedTermsOf),
+/// combined by combineTerms with the falloff f and clamped to the shade's range. The one body of
+/// the formula: the renderer's one-sample and 4-lane shaders and exaggerated() below all call it.
+template<class T>
+EXSHADE_ALWAYS_INLINE T exaggeratedShade(const T (*n)[3], const glm::vec3& l, const Params& p, const Combination& k,
+                                         int levels, T f, T* c)
+{
+    exaggeratedTermsOf<T>(n, l, p, c, levels);
+    T detail;
+    return lanes::clamp(combineTerms<T>(c, k, levels, f, detail), lanes::splatAs(k.lo, T()), lanes::splatAs(k.hi, T()));
+}
+
+/// exaggeratedShade of one sample's normals, `detailScale` the point-of-interest falloff.
 inline float exaggerated(const glm::vec3* n, const glm::vec3& l, const Params& p, float detailScale = 1.0f)
 {
-    float c[kMaxLevels], detail;
-    exaggeratedTerms(n, l, p, c);
     if (p.levels < 1) return p.ambient + 0.5f * (1.0f - p.ambient);
-    const Combination k = combination(p);
-    return lanes::clamp(combineTerms<float>(c, k, p.levels, detailScale, detail), k.lo, k.hi);
+    float na[kMaxLevels][3], c[kMaxLevels];
+    for (int i = 0; i < p.levels; ++i) na[i][0] = n[i].x, na[i][1] = n[i].y, na[i][2] = n[i].z;
+    return exaggeratedShade<float>(na, l, p, combination(p), p.levels, detailScale, c);
 }
 
 } // namespace exshade::shading

@@ -79,7 +79,7 @@ render::Image renderIt(const stack::Stack& s, double step, int levels, double* s
     const render::TransferFunction tf({{0.40, 0.9f, 0.85f, 0.8f, 0.0f}, {0.55, 0.9f, 0.85f, 0.8f, 0.9f}, {1.0, 0.9f, 0.85f, 0.8f, 1.0f}}, "iso");
     render::RenderOptions ro;
     ro.step = step;
-    ro.shade.levels = levels;
+    ro.levels = ro.shade.levels = levels;
     render::Scene scene(std::make_shared<const stack::Stack>(s), tf, ro);
     render::CameraOptions co;
     co.width = co.height = 256;

@@ -42,7 +42,7 @@ int main(int argc, char** argv)
         ro.step = 0.5;
         if (const char* e = std::getenv("EXSHADE_TERMINATION")) ro.termination = std::atof(e); // validated by Scene
         ro.depthLayer = ro.normalLayer = false; // exshade-render without --depth and --normals
-        ro.shade.levels = int(st->levels.size());
+        ro.levels = ro.shade.levels = int(st->levels.size());
         ro.shade.weights = shading::schemeWeights(shading::kDefaultWeightScheme, st->info.levelSigmas, ro.shade.levels);
         const Scene scene(st, tf, ro);
         CameraOptions co;

@@ -217,7 +217,7 @@ int main(int argc, char** argv)
                     eo.shade.ambient = s.ambient;
                     eo.shade.normalizeLight = s.normLight;
                     eo.shade.combine = s.combine;
-                    eo.shade.levels = int(st.levels.size());
+                    eo.levels = eo.shade.levels = int(st.levels.size());
                     eo.shade.weights = shading::schemeWeights(s.scheme, st.info.levelSigmas, eo.shade.levels);
                     const auto r = image::lookStats(draw(exag, eo), unshaded);
                     row(csv, in.name, vl, "exaggerated", s.label(), r, lit, sec);

@@ -22,7 +22,8 @@
 //   for the Colin27 ch2bet stack, world mm) or default (exshade-render's default camera).
 #include "common/progress.h"
 #include "tests/bench/vtk_ground.h"
-#include "render/integrator.h"
+#include "render/integrate/march_models.h"
+#include "render/shade/exaggerated.h"
 #include "render/renderer.h"
 #include "stack/stack_file.h"
 #include <nanovdb/util/OpenToNanoVDB.h>
@@ -150,7 +151,7 @@ struct NanoIndexFetch {
     }
 };
 
-/// The marcher of exshade-render's skipping path (render/integrator.h), colour and alpha only,
+/// The marcher of exshade-render's skipping path (render/integrate/integrator.h), colour and alpha only,
 /// with the fetch as a parameter. Make(thread) builds a thread's fetch.
 template<class Make>
 std::vector<float> march(const Scene& scene, const Camera& cam, double termination, const Make& make)
@@ -260,7 +261,7 @@ int main(int argc, char** argv)
     const auto vf = ValueFrame::of(st->info.thresholdLo, st->info.p99, st->info.valueMin, st->info.valueMax);
     const auto tf = TransferFunction::fromArgument(argv[2], vf);
     RenderOptions ro;
-    ro.shade.levels = L;
+    ro.levels = ro.shade.levels = L;
     const Scene scene(st, tf, ro);
     if (scene.bricks().empty() || scene.leafMap().empty()) {
         std::fprintf(stderr, "bench_nanovdb: the scene has no bricks or leaf map\n");

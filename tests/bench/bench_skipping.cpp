@@ -5,7 +5,7 @@
 // Usage: bench_skipping STACK.vdb...
 #include "common/progress.h"
 #include "render/renderer.h"
-#include "render/sampler.h"
+#include "render/march/sampler.h"
 #include "stack/stack_file.h"
 #include <openvdb/tools/RayIntersector.h>
 #include <tbb/blocked_range.h>

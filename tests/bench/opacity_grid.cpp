@@ -5,7 +5,7 @@
 // opacity per length as exshade-render with TF. For bench_peers.py; not installed.
 #include "common/error.h"
 #include "io/vdb_write.h"
-#include "render/transfer_function.h"
+#include "render/scene/transfer_function.h"
 #include "stack/stack_file.h"
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Prune.h>

@@ -188,11 +188,6 @@ Cli parse(int argc, char** argv)
     if (c.quiet && c.verbose) throw UsageError("--quiet and --verbose exclude each other");
     if (c.camera.eye && c.turntable) throw UsageError("--turntable orbits: it excludes --eye");
     if (c.focusRadius && !c.render.focus) throw UsageError("--focus-radius needs --focus");
-    const bool exaggerated = c.render.model == shading::Model::Exaggerated;
-    if (c.render.termLayers && !exaggerated) throw UsageError("--layers: the term layers exist for --shading exaggerated only");
-    if (c.render.focus && !exaggerated) throw UsageError("--focus: a point of interest applies to --shading exaggerated only");
-    if (c.render.level != 0 && c.render.model != shading::Model::Lit && c.render.model != shading::Model::Toon)
-        throw UsageError("--level applies to --shading lit and toon (exaggerated reads levels 0 .. --levels - 1)");
     {
         // -o writes what its extension means: EXR only (an 8-bit PNG of linear, premultiplied
         // values would be read as sRGB with straight alpha: a dark, wrong picture)
@@ -262,9 +257,8 @@ int main(int argc, char** argv)
 
         // level count and weights
         auto& sp = cli.render.shade;
-        sp.levels = cli.levels.value_or(int(st.levels.size()));
-        if (sp.levels > int(st.levels.size()))
-            throw UsageError("--levels " + std::to_string(sp.levels) + ": the stack holds " + std::to_string(st.levels.size()));
+        cli.render.levels = sp.levels = cli.levels.value_or(int(st.levels.size()));
+        cli.render.validateFor(st); // --levels and --level against the levels the stack holds
         if (cli.weights) {
             if (int(cli.weights->size()) != std::max(1, sp.levels - 1))
                 throw UsageError("--weights needs " + std::to_string(std::max(1, sp.levels - 1)) + " values (one per level pair)");
@@ -272,9 +266,6 @@ int main(int argc, char** argv)
         } else {
             sp.weights = shading::schemeWeights(cli.weightScheme, st.info.levelSigmas, sp.levels);
         }
-        if (cli.render.level >= int(st.levels.size()))
-            throw UsageError("--level " + std::to_string(cli.render.level) + ": the stack holds levels 0 to " +
-                             std::to_string(st.levels.size() - 1));
         cli.render.progress = !cli.quiet;
         cli.render.focusRadius = cli.focusRadius.value_or(0.0); // 0: the default, resolved per scene
         cli.render.validate();

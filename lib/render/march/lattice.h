@@ -1,4 +1,4 @@
-// exshade/render/lattice.h — a ray's sample lattice in fixed-point index coordinates.
+// exshade/render/march/lattice.h — a ray's sample lattice in fixed-point index coordinates.
 // Contract: a ray in index space, p(t) = o + t d, is sampled at t_k = k dt. The lattice holds its
 // points as 64-bit fixed-point numbers with kFracBits fractional bits, anchored at a lattice
 // index ka: P(k) = A + (k - ka) S, A = round(p(t_ka) 2^kFracBits), S = round(dt d 2^kFracBits),

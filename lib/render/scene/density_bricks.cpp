@@ -1,5 +1,5 @@
-#include "render/density_bricks.h"
-#include "render/block.h"
+#include "render/scene/density_bricks.h"
+#include "render/march/block.h"
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <vector>

@@ -1,4 +1,4 @@
-#include "render/leaf_map.h"
+#include "render/scene/leaf_map.h"
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <algorithm>

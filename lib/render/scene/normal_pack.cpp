@@ -1,5 +1,5 @@
-#include "render/normal_pack.h"
-#include "render/block.h"
+#include "render/scene/normal_pack.h"
+#include "render/march/block.h"
 #include <algorithm>
 #include <limits>
 #include <string>

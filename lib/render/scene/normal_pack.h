@@ -1,4 +1,4 @@
-// exshade/render/normal_pack.h — the normal levels of a stack interleaved per voxel.
+// exshade/render/scene/normal_pack.h — the normal levels of a stack interleaved per voxel.
 // Contract: for exaggerated shading, which reads every level at every shaded sample, the levels
 // in use are packed into one index tree (the first packed level's topology; -1 where there is no
 // normal) and one record of `levels` Vec3s per active voxel, numbered in leaf order, so a sample
@@ -10,8 +10,8 @@
 // were zero). Built once per
 // Scene, in parallel over leaves (the same records for any thread count); read-only afterwards.
 #pragma once
-#include "render/density_bricks.h"
-#include "render/sampler.h"
+#include "render/scene/density_bricks.h"
+#include "render/march/sampler.h"
 #include <openvdb/openvdb.h>
 #include <cstddef>
 #include <cstdint>

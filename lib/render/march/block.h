@@ -1,4 +1,4 @@
-// exshade/render/block.h — the 9^3 voxels an 8^3 block of cells blends.
+// exshade/render/march/block.h — the 9^3 voxels an 8^3 block of cells blends.
 // Contract: the cells of the leaf-aligned 8^3 block at `origin` (origin a multiple of 8) blend
 // the voxels origin + [0, 9)^3: the block itself and one voxel into its seven positive
 // neighbours. gatherBlock reads them from the leaves' buffers; where a block has no leaf, its

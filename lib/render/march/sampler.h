@@ -1,4 +1,4 @@
-// exshade/render/sampler.h — trilinear reconstruction in a grid's index space.
+// exshade/render/march/sampler.h — trilinear reconstruction in a grid's index space.
 // Contract: voxel centres sit at integer index coordinates (OpenVDB's convention); the sample at
 // p blends the 8 voxels floor(p) + {0,1}^3. One Sampler per thread (it owns an accessor).
 // When the 2x2x2 cell lies inside one leaf, it reads the leaf's buffer directly.

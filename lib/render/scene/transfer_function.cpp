@@ -1,4 +1,4 @@
-#include "render/transfer_function.h"
+#include "render/scene/transfer_function.h"
 #include "common/error.h"
 #include <nlohmann/json.hpp>
 #include <algorithm>

@@ -1,8 +1,8 @@
-// exshade/render/traversal.h — one ray's walk over its sample lattice through the occupancy tree.
-// Contract: a ray's fixed-point sample lattice (render/lattice.h), k in [k0, k1]: one lattice
+// exshade/render/march/walk.h — one ray's walk over its sample lattice through the occupancy tree.
+// Contract: a ray's fixed-point sample lattice (march/lattice.h), k in [k0, k1]: one lattice
 // per ray, anchored by the marcher the same way with skipping or without, so skipping changes the
 // work and never the image. visit() hands its visitor, in increasing order, exactly the k whose
-// cell (the lattice point's, LatticePoint::cell) is active in the occupancy tree (render/occupancy.h):
+// cell (the lattice point's, LatticePoint::cell) is active in the occupancy tree (scene/occupancy.h):
 // every non-empty cell the ray samples is visited, no empty one is. In the style of NanoVDB's
 // HDDA it walks the tree incrementally: inside the current leaf a sample costs a few integer adds
 // and one bit test (the leaf is kept, not looked up again); a sample that leaves it probes the
@@ -14,13 +14,17 @@
 // cube of empty leaf slots around it (LeafMap::emptyRadius) or ahead of it (LeafMap::forwardCube,
 // when the ray crosses more of that one), or as its 32^3 block (or the tree's
 // larger missing node) when that cube is small and the map's coarse level has no leaf there: the
-// same samples, fewer instructions. One walker per thread (it owns an accessor); begin() starts a ray.
+// same samples, fewer instructions. A visited sample's density is read from its leaf's block
+// (march/block_source.h: a brick or a gathered block), so the sample loop makes no tree call.
+// DenseWalk (march/dense_walk.h) has the same interface and visits every lattice point: the
+// integrator is one loop over either. One walker per thread (it owns an accessor); begin()
+// starts a ray.
 #pragma once
-#include "render/block.h"
-#include "render/density_bricks.h"
-#include "render/lattice.h"
-#include "render/leaf_map.h"
-#include "render/sampler.h"
+#include "render/march/block_source.h"
+#include "render/march/lattice.h"
+#include "render/march/sample_site.h"
+#include "render/scene/density_bricks.h"
+#include "render/scene/leaf_map.h"
 #include <openvdb/openvdb.h>
 #include <algorithm>
 #include <cmath>
@@ -33,23 +37,13 @@ namespace exshade::render {
 
 class LatticeWalk {
 public:
-    /// With `bricks` (built for this occupancy, not empty), brick() is the current leaf's block.
-    /// With `map` (built from this occupancy and these bricks, not empty), leaves are found through it.
-    /// With `density` and no bricks (they were over their budget), brick() is the current leaf's
-    /// block gathered from `density` when the walk enters the leaf (block.h: the same values the
-    /// bricks hold), kept in a small cache of the leaves entered lately (neighbouring rays enter
-    /// the same ones), and brickNumber() is -1.
+    /// The current leaf's block comes from `bricks` (built for this occupancy) or, without them,
+    /// is gathered from `density` (BlockSource). With `map` (built from this occupancy and these
+    /// bricks, not empty), leaves are found through it.
     explicit LatticeWalk(const openvdb::MaskTree& occupancy, const DensityBricks* bricks = nullptr,
                          const LeafMap* map = nullptr, const openvdb::FloatTree* density = nullptr)
-        : mAcc(occupancy), mMap(map && !map->empty() ? map : nullptr)
+        : mAcc(occupancy), mBlocks(bricks, occupancy.leafCount(), density), mMap(map && !map->empty() ? map : nullptr)
     {
-        // bricks hold every leaf of the occupancy or are not used (the walk then gathers blocks)
-        if (bricks && !bricks->empty() && bricks->count() == occupancy.leafCount()) mBricks = bricks;
-        if (density && !mBricks) {
-            mDensity.emplace(*density);
-            mCache.reset(new Block[kCacheSlots]);
-            mCacheOrigin.assign(kCacheSlots, openvdb::Coord(1)); // never a leaf's origin (a multiple of 8)
-        }
     }
 
     /// Starts a ray: its lattice (kept by reference: it must outlive the walk) and [k0, k1].
@@ -77,8 +71,8 @@ public:
     /// (registers) with the visitor inlined into it: in the current leaf a sample costs a few
     /// register adds, a compare and a bit test (the point is kept relative to the leaf, so "still
     /// in the leaf" is one unsigned compare and the cell's mask word is the local x); entering the
-    /// next leaf is inline too, its jumps out of line. brick(), brickNumber() and leafOrigin() are
-    /// the visited sample's leaf's, inside fn.
+    /// next leaf is inline too, its jumps out of line. density() and site() are the visited
+    /// sample's, inside fn.
     template<class Visit>
     EXSHADE_ALWAYS_INLINE void visit(Visit&& fn)
     {
@@ -136,10 +130,17 @@ public:
     }
 
     uint64_t jumps() const { return mJumps; }
-    /// The 9^3 density block of the leaf of the sample being visited (a brick, or the one the walk
-    /// gathered; null with neither bricks nor a density), and its brick number (-1 without bricks).
-    const float* brick() const { return mBrick; }
-    int32_t brickNumber() const { return mBrickNo; }
+    /// The density of the sample being visited at p, its cell at `offset` in the leaf's block
+    /// (the walk needs a block source: bricks or a density).
+    EXSHADE_ALWAYS_INLINE float density(const LatticePoint& p, int offset) const
+    {
+        return DensityBricks::sampleAt(mBlocks.block(), offset, p.u, p.v, p.w);
+    }
+    /// Where the sample being visited lies: its leaf's brick, origin and its cell's offset.
+    SampleSite site(int offset) const { return SampleSite{mBlocks.number(), mLeafOrigin, offset}; }
+    /// The 9^3 density block of the leaf of the sample being visited (null without a source).
+    const float* brick() const { return mBlocks.block(); }
+    int32_t brickNumber() const { return mBlocks.number(); }
     const openvdb::Coord& leafOrigin() const { return mLeafOrigin; }
 
 private:
@@ -153,8 +154,7 @@ private:
             const int32_t i = mMap->slot(ijk);
             if (i >= 0) {
                 makeCurrent(mMap->words(i), openvdb::Coord(ijk[0] & ~7, ijk[1] & ~7, ijk[2] & ~7));
-                if (mBricks) setBrick(i); // the map numbers leaves as the bricks do
-                else if (mDensity) gatherBrick();
+                mBlocks.enter(i, mLeafOrigin); // the map numbers leaves as the bricks do
                 return;
             }
             // the empty cube of slots around this one (its radius r slots), unless r < 2 and the
@@ -179,8 +179,7 @@ private:
         }
         if (const auto* leaf = mAcc.probeConstLeaf(ijk)) {
             makeCurrent(leaf);
-            if (mBricks) setBrick(mBricks->number(mLeafOrigin));
-            else if (mDensity) gatherBrick();
+            mBlocks.enter(mLeafOrigin);
             return;
         }
         jumpNode(ijk, treeNodeSide(ijk)); // a missing node (the tree holds no active tiles)
@@ -202,24 +201,6 @@ private:
         // (a multiply, not a shift: origins can be negative)
         for (int a = 0; a < 3; ++a) mO[a] = RayLattice::Fixed(mLeafOrigin[a]) * (RayLattice::Fixed(1) << RayLattice::kFracBits);
         setLocal();
-    }
-    void setBrick(int32_t i)
-    {
-        mBrickNo = i;
-        mBrick = i < 0 ? nullptr : mBricks->block(i);
-    }
-    /// Without bricks: the current leaf's block, from the cache or gathered into it.
-    EXSHADE_NOINLINE void gatherBrick()
-    {
-        const openvdb::Coord& o = mLeafOrigin;
-        const uint32_t h = (uint32_t(o[0] >> 3) * 73856093u) ^ (uint32_t(o[1] >> 3) * 19349663u) ^ (uint32_t(o[2] >> 3) * 83492791u);
-        const size_t slot = h & uint32_t(kCacheSlots - 1);
-        if (mCacheOrigin[slot] != o) {
-            gatherBlock(*mDensity, o, mCache[slot]);
-            mCacheOrigin[slot] = o;
-        }
-        mBrickNo = -1;
-        mBrick = &mCache[slot][0][0][0];
     }
     void setLocal()
     {
@@ -273,20 +254,13 @@ private:
     }
 
     openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
-    const DensityBricks* mBricks = nullptr;
+    BlockSource mBlocks;
     const LeafMap* mMap;
     using LeafMask = openvdb::MaskTree::LeafNodeType::NodeMaskType;
     static_assert(LeafMask::WORD_COUNT == 8, "a leaf's mask is 8 words of 64 bits, one per local x");
     /// the local coordinates' bound: 8 voxels in fixed point
     static constexpr uint64_t kLeafSpan = uint64_t(8) << RayLattice::kFracBits;
     const uint64_t* mWords = nullptr; ///< the current leaf's 8 mask words (null: no leaf is current)
-    int32_t mBrickNo = -1;
-    const float* mBrick = nullptr; ///< brick mBrickNo's block, or the gathered one (null: none)
-    static constexpr int kCacheSlots = 256; ///< gathered blocks kept (2.9 KB each), direct-mapped by origin
-    std::optional<openvdb::tree::ValueAccessor<const openvdb::FloatTree>> mDensity; ///< without bricks
-    using Block = float[DensityBricks::kSide][DensityBricks::kSide][DensityBricks::kSide];
-    std::unique_ptr<Block[]> mCache;
-    std::vector<openvdb::Coord> mCacheOrigin; ///< the origin of the leaf each slot holds
     openvdb::Coord mLeafOrigin;
     RayLattice::Fixed mO[3] = {0, 0, 0}; ///< the current leaf's origin in fixed point
     RayLattice::Fixed mL[3] = {0, 0, 0}; ///< with a current leaf, the point at mK relative to mO (mP is then stale)

@@ -1,4 +1,4 @@
-// exshade/render/occupancy.h — where a transfer function can make a density visible, per cell.
+// exshade/render/scene/occupancy.h — where a transfer function can make a density visible, per cell.
 // Contract: the occupancy of a density grid for a transfer table is an OpenVDB mask grid, in the
 // density's transform, whose active voxels are the cells that can be visible: the cell at voxel
 // c holds the 8 voxels c + {0,1}^3 that a trilinear sample with floor(p) = c blends, and it is
@@ -9,10 +9,10 @@
 // background itself can be visible, every cell of the density's active box (grown by one) is
 // active. Built in parallel over leaves; the result does not depend on the thread count.
 // `sink`, if given, is handed each leaf the tree keeps with the 9^3 density voxels its cells blend
-// (render/block.h), which the build reads anyway: render/density_bricks.h keeps them. It is called
+// (render/march/block.h), which the build reads anyway: render/scene/density_bricks.h keeps them. It is called
 // from several threads at once, in no fixed order, and not at all when the background is visible.
 #pragma once
-#include "render/transfer_function.h"
+#include "render/scene/transfer_function.h"
 #include <openvdb/openvdb.h>
 #include <functional>
 

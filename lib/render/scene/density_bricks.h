@@ -1,6 +1,6 @@
-// exshade/render/density_bricks.h — the density around each occupancy leaf, as one dense block.
-// Contract: for every leaf of an occupancy tree (render/occupancy.h), the 9^3 density voxels its
-// 8^3 cells blend (render/block.h), copied from the density grid: a sample whose cell lies in that
+// exshade/render/scene/density_bricks.h — the density around each occupancy leaf, as one dense block.
+// Contract: for every leaf of an occupancy tree (render/scene/occupancy.h), the 9^3 density voxels its
+// 8^3 cells blend (render/march/block.h), copied from the density grid: a sample whose cell lies in that
 // leaf reads its 8 voxels at fixed offsets in one block, with no tree access and no special case
 // at the leaf's faces. The values are the grid's own, so a trilinear sample from a brick equals
 // the same sample through the tree (Trilinear), bit for bit. find() maps a leaf origin to its
@@ -8,10 +8,10 @@
 // build gathers anyway (Collector, fed by buildOccupancy's sink), or by gathering them again
 // (the constructor from a tree); read-only afterwards. Costs 2916 bytes per occupancy leaf, so
 // only leaves that can be visible pay; bricks that would pass `maxBytes` are not built (empty():
-// the lattice walk then gathers each leaf's block as it enters it, render/traversal.h).
+// the lattice walk then gathers each leaf's block as it enters it, render/march/walk.h).
 #pragma once
-#include "render/occupancy.h"
-#include "render/sampler.h"
+#include "render/scene/occupancy.h"
+#include "render/march/sampler.h"
 #include <openvdb/openvdb.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <atomic>

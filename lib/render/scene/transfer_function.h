@@ -1,4 +1,4 @@
-// exshade/render/transfer_function.h — colour and opacity over data values.
+// exshade/render/scene/transfer_function.h — colour and opacity over data values.
 // Contract: piecewise linear between sorted control points, clamped to the end points outside
 // them. Opacity is per reference length (one voxel of the smallest spacing); the renderer corrects
 // it for its step. Presets are defined relative to the stack's recorded value statistics where

@@ -1,4 +1,4 @@
-// exshade/render/leaf_map.h — a dense index of an occupancy tree's leaves, for the lattice walk.
+// exshade/render/scene/leaf_map.h — a dense index of an occupancy tree's leaves, for the lattice walk.
 // Contract: over the box of the occupancy's leaves (in leaf units, origin >> 3), slot(L) is the
 // number of the leaf at origin 8 L, or -1 where there is none (also outside the box); words(i)
 // is a copy of that leaf's value mask. Leaves are numbered as the DensityBricks given (brick i is leaf i), or in the tree's
@@ -15,7 +15,7 @@
 // slot for the forward cubes, built with the radii only up to kMaxRadiusSlots slots (2^21: 19 MB
 // of slot tables at most; the summed counts, about 4 bytes a slot more, only while building).
 #pragma once
-#include "render/density_bricks.h"
+#include "render/scene/density_bricks.h"
 #include <openvdb/openvdb.h>
 #include <algorithm>
 #include <cstdint>

@@ -1,5 +1,5 @@
-#include "render/occupancy.h"
-#include "render/block.h"
+#include "render/scene/occupancy.h"
+#include "render/march/block.h"
 #include "common/error.h"
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>

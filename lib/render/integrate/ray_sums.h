@@ -1,0 +1,77 @@
+// exshade/render/integrate/ray_sums.h — one ray's front-to-back sums, for the planes a frame writes.
+// Contract: add() composites a sample of opacity weight w = (1 - A) alpha and colour c at once
+// (the opacity never depends on the shade) and holds its colour weights in the shader's lane j
+// until flush() has the batch shaded; flush() adds the lanes' shaded colours (and term layers, and
+// normals) in sample order, so every sum is the one a shader of one lane makes. Layers: the
+// albedo and the exaggerated terms are summed; Aux: the depth and N sums (a plane beyond the
+// colour was asked for). write() stores the sums in the image's planes at pixel pi.
+#pragma once
+#include "common/inline.h"
+#include "image/image.h"
+#include "shading/shading.h"
+#include <glm/glm.hpp>
+#include <cstddef>
+
+namespace exshade::render::detail {
+
+template<int B, bool Layers, bool Aux>
+struct RaySums {
+    float C[3] = {0, 0, 0}, A = 0.0f, wDepth = 0.0f, sDepth = 0.0f;
+    float alb[3] = {0, 0, 0}, lay[Layers ? shading::kMaxLevels : 1][3] = {};
+    glm::vec3 sNormal{0.0f};
+    float bw[B], bwc[B][3]; ///< the pending lanes' opacity weights and colour weights
+
+    /// Composites the sample in lane j: weight w, transfer colour c (c[3] its opacity), distance t.
+    EXSHADE_ALWAYS_INLINE void add(int j, float w, const float* c, double t)
+    {
+        bw[j] = w;
+        for (int ch = 0; ch < 3; ++ch) bwc[j][ch] = w * c[ch];
+        A += w;
+        if (Aux) {
+            sDepth += w * float(t);
+            wDepth += w;
+        }
+    }
+
+    /// Has `shade` shade its pending lanes and adds their colours, terms and normals in order.
+    template<class S>
+    EXSHADE_ALWAYS_INLINE void flush(S& shade, int nterms)
+    {
+        float s[B], tb[shading::kMaxLevels][B];
+        glm::vec3 nb[B];
+        const int n = shade.pending();
+        shade.run(s, Aux && S::kNormals ? nb : nullptr, Layers ? tb : nullptr);
+        for (int j = 0; j < n; ++j) {
+            for (int ch = 0; ch < 3; ++ch) C[ch] += bwc[j][ch] * s[j];
+            if (Layers) {
+                for (int ch = 0; ch < 3; ++ch) alb[ch] += bwc[j][ch];
+                for (int i = 0; i < nterms; ++i)
+                    for (int ch = 0; ch < 3; ++ch) lay[i][ch] += bwc[j][ch] * tb[i][j];
+            }
+            if (Aux && S::kNormals) sNormal += bw[j] * nb[j];
+        }
+    }
+
+    /// The sums into pixel pi of img (plane is W*H*3, a term layer's size).
+    void write(image::Image& img, size_t pi, size_t plane, int nterms) const
+    {
+        img.rgba[pi * 4 + 0] = C[0];
+        img.rgba[pi * 4 + 1] = C[1];
+        img.rgba[pi * 4 + 2] = C[2];
+        img.rgba[pi * 4 + 3] = A;
+        if (Aux && !img.depth.empty()) img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
+        const float nl = Aux && !img.normal.empty() ? glm::length(sNormal) : 0.0f;
+        if (nl > 1e-6f) {
+            img.normal[pi * 3 + 0] = sNormal.x / nl;
+            img.normal[pi * 3 + 1] = sNormal.y / nl;
+            img.normal[pi * 3 + 2] = sNormal.z / nl;
+        }
+        if (Layers) {
+            for (int ch = 0; ch < 3; ++ch) img.albedo[pi * 3 + ch] = alb[ch];
+            for (int j = 0; j < nterms; ++j)
+                for (int ch = 0; ch < 3; ++ch) img.terms[size_t(j) * plane + pi * 3 + ch] = lay[j][ch];
+        }
+    }
+};
+
+} // namespace exshade::render::detail
