@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 #include <cmath>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 namespace exshade::classify {
@@ -79,28 +80,29 @@ Histogram histogram(const FloatGrid& grid, double lo, double hi, double extra, P
     return h;
 }
 
-} // namespace
+/// Whether a value lies in the visible range [lo, hi].
+struct InRange {
+    float lo, hi;
+    bool operator()(float v) const { return v >= lo && v <= hi; }
+};
 
-Result classify(const io::Volume& volume, const Options& options)
+/// Value range over the data: the active values, and for a dense box the background too (it
+/// stands for the inactive voxels of the box).
+std::pair<float, float> valueRange(const io::Volume& volume)
 {
     const FloatGrid& src = *volume.density;
-    Result r;
-    // Value range over the data: the active values, and for a dense box the background too
-    // (it stands for the inactive voxels of the box).
     float vmin = src.background(), vmax = src.background();
     if (src.activeVoxelCount() > 0) {
         const auto mm = tools::minMax(src.tree());
         vmin = volume.dataBox ? std::min(vmin, mm.min()) : mm.min();
         vmax = volume.dataBox ? std::max(vmax, mm.max()) : mm.max();
     }
-    r.stats.min = vmin;
-    r.stats.max = vmax;
-    double inactiveInBox = 0;
-    if (volume.dataBox)
-        inactiveInBox = double(volume.dataBox->volume()) - double(src.activeVoxelCount());
-    const auto all = histogram(src, vmin, vmax, inactiveInBox, [](float) { return true; });
-    r.stats.otsu = all.otsu();
+    return {vmin, vmax};
+}
 
+/// The visible range and its rule: --range, --threshold, or halfway from the minimum to Otsu's.
+void chooseRange(const Options& options, float vmin, double otsu, Result& r)
+{
     if (options.range) {
         r.lo = (*options.range)[0];
         r.hi = (*options.range)[1];
@@ -110,41 +112,92 @@ Result classify(const io::Volume& volume, const Options& options)
         r.hi = INFINITY;
         r.rule = "--threshold";
     } else {
-        r.lo = vmin + 0.5 * (r.stats.otsu - vmin);
+        r.lo = vmin + 0.5 * (otsu - vmin);
         if (!(r.lo > vmin)) r.lo = std::nextafter(float(vmin), INFINITY);
         r.hi = INFINITY;
         r.rule = "default: halfway from the minimum to Otsu's threshold";
     }
-    const float lo = float(r.lo), hi = float(r.hi);
-    auto inRange = [lo, hi](float v) { return v >= lo && v <= hi; };
+}
 
-    // V: the visible voxels.
-    r.visible = MaskGrid::create(false);
-    r.visible->setTransform(src.transform().copy());
-    {
-        MaskTree& vt = r.visible->tree();
-        tree::LeafManager<const FloatTree> leaves(src.tree());
-        std::vector<MaskTree::LeafNodeType*> made(leaves.leafCount(), nullptr);
-        leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t i) {
-            auto* m = new MaskTree::LeafNodeType(leaf.origin(), false);
-            bool any = false;
-            for (auto it = leaf.cbeginValueOn(); it; ++it)
-                if (inRange(*it)) { m->setValueOn(it.pos()); any = true; }
-            if (any) made[i] = m; else delete m;
-        });
-        for (auto* m : made)
-            if (m) vt.addLeaf(m);
-        for (auto it = src.tree().cbeginValueOn(); it; ++it)
-            if (it.isTileValue() && inRange(*it)) {
-                CoordBBox b; it.getBoundingBox(b);
-                vt.sparseFill(b, true, true);
-            }
-        if (!volume.dataBox && inRange(src.background()))
-            throw FileError(volume.source, "the background value " + std::to_string(src.background()) +
-                                               " is inside the visible range, so the visible set is unbounded; raise --threshold");
-        if (volume.dataBox && inRange(src.background())) vt.sparseFill(*volume.dataBox, true, true);
-        vt.voxelizeActiveTiles();
-    }
+/// V: the visible voxels (leaves, tiles, and for a dense box its inactive voxels when the
+/// background is visible); a visible background without a data box is a FileError.
+MaskGrid::Ptr visibleMask(const io::Volume& volume, const InRange& inRange)
+{
+    const FloatGrid& src = *volume.density;
+    auto visible = MaskGrid::create(false);
+    visible->setTransform(src.transform().copy());
+    MaskTree& vt = visible->tree();
+    tree::LeafManager<const FloatTree> leaves(src.tree());
+    std::vector<MaskTree::LeafNodeType*> made(leaves.leafCount(), nullptr);
+    leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t i) {
+        auto* m = new MaskTree::LeafNodeType(leaf.origin(), false);
+        bool any = false;
+        for (auto it = leaf.cbeginValueOn(); it; ++it)
+            if (inRange(*it)) { m->setValueOn(it.pos()); any = true; }
+        if (any) made[i] = m; else delete m;
+    });
+    for (auto* m : made)
+        if (m) vt.addLeaf(m);
+    for (auto it = src.tree().cbeginValueOn(); it; ++it)
+        if (it.isTileValue() && inRange(*it)) {
+            CoordBBox b; it.getBoundingBox(b);
+            vt.sparseFill(b, true, true);
+        }
+    if (!volume.dataBox && inRange(src.background()))
+        throw FileError(volume.source, "the background value " + std::to_string(src.background()) +
+                                           " is inside the visible range, so the visible set is unbounded; "
+                                           "raise --threshold");
+    if (volume.dataBox && inRange(src.background())) vt.sparseFill(*volume.dataBox, true, true);
+    vt.voxelizeActiveTiles();
+    return visible;
+}
+
+/// `mask` dilated by `radius` voxels (26-neighbourhood), clipped to the data box.
+MaskGrid::Ptr dilated(const MaskGrid& mask, int radius, const std::optional<CoordBBox>& dataBox)
+{
+    auto d = mask.deepCopy();
+    tools::dilateActiveValues(d->tree(), radius, tools::NN_FACE_EDGE_VERTEX, tools::EXPAND_TILES);
+    if (dataBox) d->tree().clip(*dataBox);
+    return d;
+}
+
+/// The stored density: the source's own values on the voxels of `stored`, class fog volume,
+/// named "density".
+FloatGrid::Ptr storedDensity(const FloatGrid& src, const MaskGrid& stored)
+{
+    auto density = FloatGrid::create(src.background());
+    density->setTransform(src.transform().copy());
+    density->setName("density");
+    density->setGridClass(GRID_FOG_VOLUME);
+    density->tree().topologyUnion(stored.tree());
+    density->tree().voxelizeActiveTiles();
+    tree::LeafManager<FloatTree> leaves(density->tree());
+    leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+        auto acc = src.getConstAccessor();
+        for (Index i = 0; i < leaf.SIZE; ++i) leaf.setValueOnly(i, acc.getValue(leaf.offsetToGlobalCoord(i)));
+    });
+    return density;
+}
+
+} // namespace
+
+Result classify(const io::Volume& volume, const Options& options)
+{
+    const FloatGrid& src = *volume.density;
+    Result r;
+    const auto [vmin, vmax] = valueRange(volume);
+    r.stats.min = vmin;
+    r.stats.max = vmax;
+    double inactiveInBox = 0;
+    if (volume.dataBox)
+        inactiveInBox = double(volume.dataBox->volume()) - double(src.activeVoxelCount());
+    const auto all = histogram(src, vmin, vmax, inactiveInBox, [](float) { return true; });
+    r.stats.otsu = all.otsu();
+
+    chooseRange(options, vmin, r.stats.otsu, r);
+    const InRange inRange{float(r.lo), float(r.hi)};
+
+    r.visible = visibleMask(volume, inRange);
     r.visibleCount = r.visible->activeVoxelCount();
     if (r.visibleCount == 0) {
         std::ostringstream os;
@@ -152,33 +205,16 @@ Result classify(const io::Volume& volume, const Options& options)
            << r.lo << ", " << r.hi << "]";
         throw FileError(volume.source, os.str());
     }
-    const auto vis = histogram(src, vmin, vmax, volume.dataBox && inRange(src.background()) ? inactiveInBox : 0, inRange);
+    const double visibleInBox = volume.dataBox && inRange(src.background()) ? inactiveInBox : 0;
+    const auto vis = histogram(src, vmin, vmax, visibleInBox, inRange);
     r.stats.p01 = vis.percentile(1);
     r.stats.p50 = vis.percentile(50);
     r.stats.p99 = vis.percentile(99);
 
     // N and D by dilation (26-neighbourhood), clipped to the data box.
-    r.normals = r.visible->deepCopy();
-    tools::dilateActiveValues(r.normals->tree(), 1, tools::NN_FACE_EDGE_VERTEX, tools::EXPAND_TILES);
-    if (volume.dataBox) r.normals->tree().clip(*volume.dataBox);
-    auto storedMask = r.normals->deepCopy();
-    tools::dilateActiveValues(storedMask->tree(), std::max(1, options.estimatorRadius),
-                              tools::NN_FACE_EDGE_VERTEX, tools::EXPAND_TILES);
-    if (volume.dataBox) storedMask->tree().clip(*volume.dataBox);
-
-    r.density = FloatGrid::create(src.background());
-    r.density->setTransform(src.transform().copy());
-    r.density->setName("density");
-    r.density->setGridClass(GRID_FOG_VOLUME);
-    r.density->tree().topologyUnion(storedMask->tree());
-    r.density->tree().voxelizeActiveTiles();
-    {
-        tree::LeafManager<FloatTree> leaves(r.density->tree());
-        leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
-            auto acc = src.getConstAccessor();
-            for (Index i = 0; i < leaf.SIZE; ++i) leaf.setValueOnly(i, acc.getValue(leaf.offsetToGlobalCoord(i)));
-        });
-    }
+    r.normals = dilated(*r.visible, 1, volume.dataBox);
+    const auto storedMask = dilated(*r.normals, std::max(1, options.estimatorRadius), volume.dataBox);
+    r.density = storedDensity(src, *storedMask);
     return r;
 }
 

@@ -55,21 +55,14 @@ void writePngRgb8(const std::string& path, int width, int height, const std::vec
     });
 }
 
-} // namespace
-
-float linearToSrgb(float x)
-{
-    x = std::clamp(x, 0.0f, 1.0f);
-    return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
-}
-
-void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
+/// The EXR channels written, in order: RGBA, Z and N.X/Y/Z when asked for, then the image's term
+/// layers (exaggerated shading with RenderOptions::termLayers): albedo, then c_0 .. c_{L-2} as
+/// scale0 .., and the base coat as base.
+std::vector<std::string> exrChannelNames(const Image& img, const ExrOptions& o)
 {
     std::vector<std::string> names{"R", "G", "B", "A"};
     if (o.depth) names.push_back("Z");
     if (o.normal) { names.push_back("N.X"); names.push_back("N.Y"); names.push_back("N.Z"); }
-    // term layers (exaggerated shading with RenderOptions::termLayers): albedo, then c_0 .. c_{L-2}
-    // as scale0 .., and the base coat as base
     if (img.termCount > 0) {
         for (const char* ch : {"R", "G", "B"}) names.push_back(std::string("albedo.") + ch);
         for (int j = 0; j < img.termCount; ++j) {
@@ -77,13 +70,13 @@ void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
             for (const char* ch : {"R", "G", "B"}) names.push_back(layer + "." + ch);
         }
     }
-    const int nc = int(names.size());
+    return names;
+}
+
+/// One plane per channel, in exrChannelNames' order: OpenEXR reads each through its own slice.
+std::vector<float> channelPlanes(const Image& img, const ExrOptions& o, int nc)
+{
     const size_t n = size_t(img.width) * img.height;
-    // a layer asked for that the renderer did not fill (RenderOptions::depthLayer, normalLayer)
-    if (img.rgba.size() != n * 4 || (o.depth && img.depth.size() != n) || (o.normal && img.normal.size() != n * 3) ||
-        (img.termCount > 0 && (img.albedo.size() != n * 3 || img.terms.size() != n * 3 * size_t(img.termCount))))
-        throw Error("internal: writeExr " + path + ": the image lacks a layer it is asked to write");
-    // one plane per channel: OpenEXR reads each through its own slice
     std::vector<float> planes(n * nc);
     for (size_t i = 0; i < n; ++i) {
         int c = 0;
@@ -97,6 +90,27 @@ void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
                 for (int k = 0; k < 3; ++k) put(img.terms[size_t(j) * n * 3 + i * 3 + k]);
         }
     }
+    return planes;
+}
+
+} // namespace
+
+float linearToSrgb(float x)
+{
+    x = std::clamp(x, 0.0f, 1.0f);
+    return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
+}
+
+void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
+{
+    const std::vector<std::string> names = exrChannelNames(img, o);
+    const int nc = int(names.size());
+    const size_t n = size_t(img.width) * img.height;
+    // a layer asked for that the renderer did not fill (RenderOptions::depthLayer, normalLayer)
+    if (img.rgba.size() != n * 4 || (o.depth && img.depth.size() != n) || (o.normal && img.normal.size() != n * 3) ||
+        (img.termCount > 0 && (img.albedo.size() != n * 3 || img.terms.size() != n * 3 * size_t(img.termCount))))
+        throw Error("internal: writeExr " + path + ": the image lacks a layer it is asked to write");
+    std::vector<float> planes = channelPlanes(img, o, nc);
     std::vector<half> halves;
     if (!o.floatPixels) {
         halves.resize(planes.size());

@@ -118,29 +118,43 @@ bool fileReadable(const std::string& path)
     return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
+/// Fills `v` with the grid of a dense x-fastest volume (world by `m`, named in errors as
+/// v.frameSource), its data box, and the path and format it came from.
+void setDenseVolume(Volume& v, const std::vector<float>& values, const std::array<int, 3>& dims,
+                    const double m[3][4], const std::string& path, const char* format)
+{
+    v.density = gridFromDense(values.data(), dims, affineTransform(m, path, "the " + v.frameSource), path);
+    v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
+    v.source = path;
+    v.format = format;
+}
+
 } // namespace
 
-Volume readNifti(const std::string& path)
+namespace {
+
+using NiftiImage = std::unique_ptr<nifti_image, void (*)(nifti_image*)>;
+
+/// The header's dimensions: a 3D scalar volume whose import checkDims accepts.
+std::array<int, 3> niftiShape(const std::string& path, const nifti_image& nim)
 {
-    if (!fileReadable(path)) throw FileError(path, "cannot open (no such file)");
-    nifti_set_debug_level(0);
-    std::unique_ptr<nifti_image, void (*)(nifti_image*)> nim(nifti_image_read(path.c_str(), 0), nifti_image_free);
-    if (!nim) throw FileError(path, "not a readable NIfTI-1 file (bad or missing header)");
-    if (nim->nx < 1 || nim->ny < 1 || nim->nz < 1 ||
-        (nim->ndim > 3 && (nim->nt > 1 || nim->nu > 1 || nim->nv > 1 || nim->nw > 1)))
-        throw FileError(path, "is not a 3D scalar volume (dim " + std::to_string(nim->ndim) + ", " +
-                                  std::to_string(nim->nx) + "x" + std::to_string(nim->ny) + "x" +
-                                  std::to_string(nim->nz) + "x" + std::to_string(nim->nt) + ")");
-    const std::array<int, 3> dims{int(nim->nx), int(nim->ny), int(nim->nz)};
-    checkDims(path, dims, size_t(std::max(1, nim->nbyper)));
-    const auto type = niftiType(nim->datatype);
-    if (!type)
-        throw FileError(path, std::string("unsupported NIfTI voxel type ") + nifti_datatype_string(nim->datatype));
-    // The image data (this file, or the .img of a two-file pair or ANALYZE header) must hold all
-    // its voxels before niftiio allocates them: niftiio reads short files without failing.
-    const std::string dataFile = nim->iname ? std::string(nim->iname) : path;
+    if (nim.nx < 1 || nim.ny < 1 || nim.nz < 1 ||
+        (nim.ndim > 3 && (nim.nt > 1 || nim.nu > 1 || nim.nv > 1 || nim.nw > 1)))
+        throw FileError(path, "is not a 3D scalar volume (dim " + std::to_string(nim.ndim) + ", " +
+                                  std::to_string(nim.nx) + "x" + std::to_string(nim.ny) + "x" +
+                                  std::to_string(nim.nz) + "x" + std::to_string(nim.nt) + ")");
+    const std::array<int, 3> dims{int(nim.nx), int(nim.ny), int(nim.nz)};
+    checkDims(path, dims, size_t(std::max(1, nim.nbyper)));
+    return dims;
+}
+
+/// The image data (this file, or the .img of a two-file pair or ANALYZE header) must hold all
+/// its voxels before niftiio allocates them: niftiio reads short files without failing.
+void checkNiftiDataSize(const std::string& path, const nifti_image& nim)
+{
+    const std::string dataFile = nim.iname ? std::string(nim.iname) : path;
     const bool gz = dataFile.size() > 3 && dataFile.compare(dataFile.size() - 3, 3, ".gz") == 0;
-    const double need = std::max(0.0, double(nim->iname_offset)) + double(nim->nvox) * nim->nbyper;
+    const double need = std::max(0.0, double(nim.iname_offset)) + double(nim.nvox) * nim.nbyper;
     const std::string which = dataFile == path ? "" : "its image file " + dataFile + " ";
     if (!gz) {
         const double have = double(nifti_get_filesize(dataFile.c_str()));
@@ -166,138 +180,197 @@ Volume readNifti(const std::string& path)
             throw FileError(path, "truncated or corrupt gzip data: " + which + std::to_string(size_t(total)) +
                                       " bytes decompressed, the header needs " + std::to_string(size_t(need)));
     }
-    if (nifti_image_load(nim.get()) != 0 || !nim->data)
-        throw FileError(path, "truncated or unreadable voxel data");
-    double slope = nim->scl_slope, inter = nim->scl_inter;
+}
+
+/// The loaded voxels as floats, value = raw * scl_slope + scl_inter (unscaled when the slope is
+/// zero or not finite; no intercept when it is not finite).
+std::vector<float> niftiValues(const nifti_image& nim, RawType type, const std::array<int, 3>& dims)
+{
+    double slope = nim.scl_slope, inter = nim.scl_inter;
     if (!(std::isfinite(slope) && slope != 0.0)) { slope = 1.0; inter = 0.0; }
     if (!std::isfinite(inter)) inter = 0.0;
     const size_t n = size_t(dims[0]) * dims[1] * dims[2];
     std::vector<float> values(n);
-    convertVoxels(*type, nim->data, n, values.data(), slope, inter);
-    // World = NIfTI's scanner space, RAS+ millimetres: the sform when sform_code > 0, else the
-    // qform when qform_code > 0 (NIfTI-1 methods 3 and 2); else pixdim scaling (method 1, which
-    // the standard keeps for ANALYZE compatibility and gives no anatomical meaning).
-    double m[3][4] = {{0}};
-    Volume v;
-    if (nim->sform_code > 0 || nim->qform_code > 0) {
-        const bool sform = nim->sform_code > 0;
-        const mat44& a = sform ? nim->sto_xyz : nim->qto_xyz;
+    convertVoxels(type, nim.data, n, values.data(), slope, inter);
+    return values;
+}
+
+/// The index-to-world matrix `m`, and v's frame, frameSource and up. World = NIfTI's scanner
+/// space, RAS+ millimetres: the sform when sform_code > 0, else the qform when qform_code > 0
+/// (NIfTI-1 methods 3 and 2); else pixdim scaling (method 1, which the standard keeps for
+/// ANALYZE compatibility and gives no anatomical meaning).
+void niftiWorld(const std::string& path, const nifti_image& nim, double m[3][4], Volume& v)
+{
+    if (nim.sform_code > 0 || nim.qform_code > 0) {
+        const bool sform = nim.sform_code > 0;
+        const mat44& a = sform ? nim.sto_xyz : nim.qto_xyz;
         for (int r = 0; r < 3; ++r)
             for (int c = 0; c < 4; ++c) {
                 m[r][c] = double(a.m[r][c]);
                 if (!std::isfinite(m[r][c]))
-                    throw FileError(path, std::string("the ") + (sform ? "sform" : "qform") + " holds a non-finite value");
+                    throw FileError(path, std::string("the ") + (sform ? "sform" : "qform") +
+                                              " holds a non-finite value");
             }
         v.frame = Frame::RAS;
         v.frameSource = sform ? "sform" : "qform";
         v.up = {0.0, 0.0, 1.0};
     } else {
-        const double d[3] = {nim->dx, nim->dy, nim->dz};
+        const double d[3] = {nim.dx, nim.dy, nim.dz};
         for (int a = 0; a < 3; ++a) m[a][a] = (std::isfinite(d[a]) && d[a] != 0.0) ? std::fabs(d[a]) : 1.0;
         v.frame = Frame::None;
         v.frameSource = "pixdim";
         v.up = {0.0, 0.0, 1.0}; // ANALYZE's usual axial order: k toward the top of the head
     }
+}
+
+} // namespace
+
+Volume readNifti(const std::string& path)
+{
+    if (!fileReadable(path)) throw FileError(path, "cannot open (no such file)");
+    nifti_set_debug_level(0);
+    NiftiImage nim(nifti_image_read(path.c_str(), 0), nifti_image_free);
+    if (!nim) throw FileError(path, "not a readable NIfTI-1 file (bad or missing header)");
+    const std::array<int, 3> dims = niftiShape(path, *nim);
+    const auto type = niftiType(nim->datatype);
+    if (!type)
+        throw FileError(path, std::string("unsupported NIfTI voxel type ") + nifti_datatype_string(nim->datatype));
+    checkNiftiDataSize(path, *nim);
+    if (nifti_image_load(nim.get()) != 0 || !nim->data)
+        throw FileError(path, "truncated or unreadable voxel data");
+    const std::vector<float> values = niftiValues(*nim, *type, dims);
+    double m[3][4] = {{0}};
+    Volume v;
+    niftiWorld(path, *nim, m, v);
     nim.reset();
-    v.density = gridFromDense(values.data(), dims, affineTransform(m, path, "the " + v.frameSource), path);
-    v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
-    v.source = path;
-    v.format = "nifti";
+    setDenseVolume(v, values, dims, m, path, "nifti");
     return v;
 }
 
-Volume readNrrd(const std::string& path)
+namespace {
+
+using NrrdPtr = std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)>;
+
+/// The FileError for a failed nrrdLoad, with teem's reason.
+FileError nrrdError(const std::string& path)
 {
-    if (!fileReadable(path)) throw FileError(path, "cannot open (no such file)");
-    auto nrrdError = [&] {
-        char* err = biffGetDone(NRRD);
-        std::string msg = err ? oneLine(err) : "unknown error";
-        free(err);
-        // teem's messages are a chain "[nrrd] fn: what"; keep the last, innermost reason.
-        const auto pos = msg.rfind("[nrrd]");
-        if (pos != std::string::npos && pos > 0) msg = oneLine(msg.substr(pos + 6));
-        return FileError(path, "not a readable NRRD file: " + msg);
-    };
-    auto checkShape = [&](const Nrrd& n) {
-        if (n.dim != 3)
-            throw FileError(path, "is not a 3D scalar volume (NRRD dimension " + std::to_string(n.dim) + ")");
-        for (unsigned a = 0; a < 3; ++a)
-            if (n.axis[a].size < 1 || n.axis[a].size > 65536)
-                throw FileError(path, "dimension " + std::to_string(n.axis[a].size) + " is out of range [1, 65536]");
-        const std::array<int, 3> d{int(n.axis[0].size), int(n.axis[1].size), int(n.axis[2].size)};
-        const size_t esize = n.type > nrrdTypeUnknown && n.type < nrrdTypeBlock ? nrrdTypeSize[n.type] : 1;
-        checkDims(path, d, esize);
-        return d;
-    };
-    {
-        // The header alone first (teem allocates the whole volume before reading it): its
-        // dimensions must fit the memory limit, and a detached header's data files must be
-        // regular files (not a device or a pipe that never ends).
-        std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> header(nrrdNew(), nrrdNuke);
-        std::unique_ptr<NrrdIoState, NrrdIoState* (*)(NrrdIoState*)> nio(nrrdIoStateNew(), nrrdIoStateNix);
-        nio->skipData = AIR_TRUE;
-        if (nrrdLoad(header.get(), path.c_str(), nio.get())) throw nrrdError();
-        checkShape(*header);
-        const std::string dir = path.find('/') == std::string::npos ? "." : path.substr(0, path.rfind('/'));
-        for (unsigned i = 0; nio->dataFNArr && i < nio->dataFNArr->len; ++i) {
-            const std::string name = nio->dataFN[i] ? nio->dataFN[i] : "";
-            const std::string full = !name.empty() && name[0] == '/' ? name : dir + "/" + name;
-            if (!fileReadable(full))
-                throw FileError(path, "names data file '" + name.substr(0, 200) + "', which is not a regular file");
-        }
+    char* err = biffGetDone(NRRD);
+    std::string msg = err ? oneLine(err) : "unknown error";
+    free(err);
+    // teem's messages are a chain "[nrrd] fn: what"; keep the last, innermost reason.
+    const auto pos = msg.rfind("[nrrd]");
+    if (pos != std::string::npos && pos > 0) msg = oneLine(msg.substr(pos + 6));
+    return FileError(path, "not a readable NRRD file: " + msg);
+}
+
+/// The dimensions of a 3D scalar NRRD, each in range and the whole import within checkDims.
+std::array<int, 3> nrrdShape(const std::string& path, const Nrrd& n)
+{
+    if (n.dim != 3)
+        throw FileError(path, "is not a 3D scalar volume (NRRD dimension " + std::to_string(n.dim) + ")");
+    for (unsigned a = 0; a < 3; ++a)
+        if (n.axis[a].size < 1 || n.axis[a].size > 65536)
+            throw FileError(path, "dimension " + std::to_string(n.axis[a].size) + " is out of range [1, 65536]");
+    const std::array<int, 3> d{int(n.axis[0].size), int(n.axis[1].size), int(n.axis[2].size)};
+    const size_t esize = n.type > nrrdTypeUnknown && n.type < nrrdTypeBlock ? nrrdTypeSize[n.type] : 1;
+    checkDims(path, d, esize);
+    return d;
+}
+
+/// Reads the header alone, before the volume (teem allocates the whole volume before reading it):
+/// its dimensions must fit the memory limit, and a detached header's data files must be regular
+/// files (not a device or a pipe that never ends).
+void checkNrrdHeader(const std::string& path)
+{
+    NrrdPtr header(nrrdNew(), nrrdNuke);
+    std::unique_ptr<NrrdIoState, NrrdIoState* (*)(NrrdIoState*)> nio(nrrdIoStateNew(), nrrdIoStateNix);
+    nio->skipData = AIR_TRUE;
+    if (nrrdLoad(header.get(), path.c_str(), nio.get())) throw nrrdError(path);
+    nrrdShape(path, *header);
+    const std::string dir = path.find('/') == std::string::npos ? "." : path.substr(0, path.rfind('/'));
+    for (unsigned i = 0; nio->dataFNArr && i < nio->dataFNArr->len; ++i) {
+        const std::string name = nio->dataFN[i] ? nio->dataFN[i] : "";
+        const std::string full = !name.empty() && name[0] == '/' ? name : dir + "/" + name;
+        if (!fileReadable(full))
+            throw FileError(path, "names data file '" + name.substr(0, 200) + "', which is not a regular file");
     }
-    std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nrrd(nrrdNew(), nrrdNuke);
-    if (nrrdLoad(nrrd.get(), path.c_str(), nullptr)) throw nrrdError();
-    const std::array<int, 3> dims = checkShape(*nrrd);
+}
+
+/// The loaded samples as floats (NRRD has no value scaling).
+std::vector<float> nrrdValues(const std::string& path, const Nrrd& nrrd, const std::array<int, 3>& dims)
+{
     const size_t n = size_t(dims[0]) * dims[1] * dims[2];
     std::vector<float> values(n);
-    const auto type = nrrdType(nrrd->type);
-    if (!type) throw FileError(path, "unsupported NRRD type " + std::to_string(nrrd->type));
-    convertVoxels(*type, nrrd->data, n, values.data(), 1.0, 0.0);
-    // World: `space directions` and `space origin` (the centre of the first sample) when the
-    // file has a space; anatomical spaces are converted to RAS+ (LPS and LAS negate the axes
-    // that point the other way). Without a space: per-axis spacings (1 where none is given).
-    Volume v;
-    double m[3][4] = {{0}};
-    const int space = nrrd->space;
-    if (nrrd->spaceDim > 0) {
-        if (nrrd->spaceDim != 3)
-            throw FileError(path, "has a " + std::to_string(nrrd->spaceDim) + "-dimensional space; exshade reads 3D spaces");
-        std::array<double, 3> flip{1.0, 1.0, 1.0};
-        switch (space) {
-        case nrrdSpaceRightAnteriorSuperior: case nrrdSpaceRightAnteriorSuperiorTime: break;
-        case nrrdSpaceLeftAnteriorSuperior: case nrrdSpaceLeftAnteriorSuperiorTime: flip = {-1.0, 1.0, 1.0}; break;
-        case nrrdSpaceLeftPosteriorSuperior: case nrrdSpaceLeftPosteriorSuperiorTime: flip = {-1.0, -1.0, 1.0}; break;
-        default: break; // scanner-xyz, 3D-right-handed, ...: the file's axes, no anatomy
-        }
+    const auto type = nrrdType(nrrd.type);
+    if (!type) throw FileError(path, "unsupported NRRD type " + std::to_string(nrrd.type));
+    convertVoxels(*type, nrrd.data, n, values.data(), 1.0, 0.0);
+    return values;
+}
+
+/// The signs that take an anatomical space's axes to RAS+ (LPS and LAS negate the axes that
+/// point the other way); other spaces keep the file's axes.
+std::array<double, 3> rasFlip(int space)
+{
+    switch (space) {
+    case nrrdSpaceRightAnteriorSuperior: case nrrdSpaceRightAnteriorSuperiorTime: return {1.0, 1.0, 1.0};
+    case nrrdSpaceLeftAnteriorSuperior: case nrrdSpaceLeftAnteriorSuperiorTime: return {-1.0, 1.0, 1.0};
+    case nrrdSpaceLeftPosteriorSuperior: case nrrdSpaceLeftPosteriorSuperiorTime: return {-1.0, -1.0, 1.0};
+    default: return {1.0, 1.0, 1.0}; // scanner-xyz, 3D-right-handed, ...: the file's axes, no anatomy
+    }
+}
+
+/// The index-to-world matrix `m`, and v's frame, frameSource and up. World: `space directions`
+/// and `space origin` (the centre of the first sample) when the file has a space; anatomical
+/// spaces are converted to RAS+. Without a space: per-axis spacings (1 where none is given).
+void nrrdWorld(const std::string& path, const Nrrd& nrrd, double m[3][4], Volume& v)
+{
+    const int space = nrrd.space;
+    if (nrrd.spaceDim > 0) {
+        if (nrrd.spaceDim != 3)
+            throw FileError(path, "has a " + std::to_string(nrrd.spaceDim) +
+                                      "-dimensional space; exshade reads 3D spaces");
+        const std::array<double, 3> flip = rasFlip(space);
         const bool anatomical = space >= nrrdSpaceRightAnteriorSuperior && space <= nrrdSpaceLeftPosteriorSuperiorTime;
         for (int a = 0; a < 3; ++a) {
             for (int r = 0; r < 3; ++r) {
-                const double d = nrrd->axis[a].spaceDirection[r];
+                const double d = nrrd.axis[a].spaceDirection[r];
                 if (!std::isfinite(d))
                     throw FileError(path, "axis " + std::to_string(a) + " has no (or a non-finite) space direction");
                 m[r][a] = flip[r] * d;
             }
         }
         for (int r = 0; r < 3; ++r) {
-            const double o = nrrd->spaceOrigin[r];
+            const double o = nrrd.spaceOrigin[r];
             m[r][3] = std::isfinite(o) ? flip[r] * o : 0.0;
         }
         v.frame = anatomical ? Frame::RAS : Frame::None;
-        v.frameSource = std::string("space directions (") + airEnumStr(nrrdSpace, space) + (anatomical ? " -> RAS)" : ")");
+        v.frameSource =
+            std::string("space directions (") + airEnumStr(nrrdSpace, space) + (anatomical ? " -> RAS)" : ")");
         v.up = anatomical ? std::array<double, 3>{0.0, 0.0, 1.0} : std::array<double, 3>{0.0, 1.0, 0.0};
     } else {
         for (unsigned a = 0; a < 3; ++a) {
-            const double s = nrrd->axis[a].spacing;
+            const double s = nrrd.axis[a].spacing;
             m[a][a] = (std::isfinite(s) && s != 0.0) ? std::fabs(s) : 1.0;
         }
         v.frame = Frame::None;
         v.frameSource = "spacings";
     }
-    v.density = gridFromDense(values.data(), dims, affineTransform(m, path, "the " + v.frameSource), path);
-    v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
-    v.source = path;
-    v.format = "nrrd";
+}
+
+} // namespace
+
+Volume readNrrd(const std::string& path)
+{
+    if (!fileReadable(path)) throw FileError(path, "cannot open (no such file)");
+    checkNrrdHeader(path);
+    NrrdPtr nrrd(nrrdNew(), nrrdNuke);
+    if (nrrdLoad(nrrd.get(), path.c_str(), nullptr)) throw nrrdError(path);
+    const std::array<int, 3> dims = nrrdShape(path, *nrrd);
+    const std::vector<float> values = nrrdValues(path, *nrrd, dims);
+    Volume v;
+    double m[3][4] = {{0}};
+    nrrdWorld(path, *nrrd, m, v);
+    setDenseVolume(v, values, dims, m, path, "nrrd");
     return v;
 }
 
@@ -347,6 +420,113 @@ Volume readRaw(const std::string& path, const ImportOptions& options)
     return v;
 }
 
+namespace {
+
+/// The grid's values over `box`, x fastest.
+std::vector<float> denseValues(const openvdb::FloatGrid& grid, const openvdb::CoordBBox& box)
+{
+    const auto dim = box.dim();
+    std::vector<float> values(size_t(dim[0]) * dim[1] * dim[2]);
+    auto acc = grid.getConstAccessor();
+    size_t n = 0;
+    for (int k = box.min()[2]; k <= box.max()[2]; ++k)
+        for (int j = box.min()[1]; j <= box.max()[1]; ++j)
+            for (int i = box.min()[0]; i <= box.max()[0]; ++i) values[n++] = acc.getValue(openvdb::Coord(i, j, k));
+    return values;
+}
+
+/// The values as raw float32 (host byte order, no header).
+void writeRawDense(const std::string& path, const std::vector<float>& values)
+{
+    std::ofstream out(path, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(values.data()), std::streamsize(values.size() * sizeof(float)));
+    if (!out) throw FileError(path, "cannot write");
+}
+
+/// The matrix `m` as the header's orientation: a qform (scanner) when `qform`, else an sform.
+void setNiftiOrientation(nifti_image* nim, const double m[3][4], bool qform)
+{
+    mat44 a;
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) a.m[r][c] = r < 3 ? float(m[r][c]) : (c == 3 ? 1.0f : 0.0f);
+    if (qform) {
+        float qb, qc, qd, qx, qy, qz, dx, dy, dz, qfac;
+        nifti_mat44_to_quatern(a, &qb, &qc, &qd, &qx, &qy, &qz, &dx, &dy, &dz, &qfac);
+        nim->qform_code = NIFTI_XFORM_SCANNER_ANAT;
+        nim->quatern_b = qb; nim->quatern_c = qc; nim->quatern_d = qd;
+        nim->qoffset_x = qx; nim->qoffset_y = qy; nim->qoffset_z = qz;
+        nim->qfac = qfac;
+        nim->dx = nim->pixdim[1] = dx;
+        nim->dy = nim->pixdim[2] = dy;
+        nim->dz = nim->pixdim[3] = dz;
+        nim->pixdim[0] = qfac;
+        nim->qto_xyz = nifti_quatern_to_mat44(qb, qc, qd, qx, qy, qz, dx, dy, dz, qfac);
+        nim->sform_code = 0;
+    } else {
+        nim->sform_code = NIFTI_XFORM_SCANNER_ANAT;
+        nim->sto_xyz = a;
+        nim->qform_code = 0;
+    }
+}
+
+/// The values as a float32 NIfTI-1 file (gzip when the path ends in .gz).
+void writeNiftiDense(const std::string& path, std::vector<float>& values, const openvdb::Coord& dim,
+                     const openvdb::Vec3d& vs, const double m[3][4], const DenseWriteOptions& wo)
+{
+    const int dims[8] = {3, dim[0], dim[1], dim[2], 1, 1, 1, 1};
+    nifti_image* nim = nifti_make_new_nim(dims, DT_FLOAT32, 0);
+    if (!nim) throw FileError(path, "cannot make a NIfTI header");
+    nim->dx = nim->pixdim[1] = float(vs[0]);
+    nim->dy = nim->pixdim[2] = float(vs[1]);
+    nim->dz = nim->pixdim[3] = float(vs[2]);
+    if (wo.oriented) setNiftiOrientation(nim, m, wo.qform);
+    nim->data = values.data();
+    if (nifti_set_filenames(nim, path.c_str(), 0, 1) != 0) {
+        nim->data = nullptr;
+        nifti_image_free(nim);
+        throw FileError(path, "not a NIfTI file name");
+    }
+    nifti_image_write(nim);
+    nim->data = nullptr;
+    nifti_image_free(nim);
+    if (!fileReadable(path)) throw FileError(path, "cannot write");
+}
+
+/// The values as a gzip-encoded float NRRD.
+void writeNrrdDense(const std::string& path, std::vector<float>& values, const openvdb::Coord& dim,
+                    const openvdb::Vec3d& vs, const double m[3][4], const DenseWriteOptions& wo)
+{
+    std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nrrd(nrrdNew(), nrrdNix);
+    if (nrrdWrap_va(nrrd.get(), values.data(), nrrdTypeFloat, 3, size_t(dim[0]), size_t(dim[1]), size_t(dim[2])))
+        throw FileError(path, "cannot wrap data as NRRD");
+    if (wo.oriented) {
+        if (wo.nrrdSpace != "RAS" && wo.nrrdSpace != "LPS")
+            throw UsageError("writeDense: NRRD space must be RAS or LPS, not '" + wo.nrrdSpace + "'");
+        const double f = wo.nrrdSpace == "LPS" ? -1.0 : 1.0; // LPS negates x and y of RAS
+        nrrdSpaceSet(nrrd.get(), f < 0 ? nrrdSpaceLeftPosteriorSuperior : nrrdSpaceRightAnteriorSuperior);
+        double d[3][NRRD_SPACE_DIM_MAX], origin[NRRD_SPACE_DIM_MAX];
+        for (int a = 0; a < 3; ++a)
+            for (int r = 0; r < 3; ++r) d[a][r] = (r < 2 ? f : 1.0) * m[r][a];
+        for (int r = 0; r < 3; ++r) origin[r] = (r < 2 ? f : 1.0) * m[r][3];
+        nrrdAxisInfoSet_va(nrrd.get(), nrrdAxisInfoSpaceDirection, d[0], d[1], d[2]);
+        nrrdSpaceOriginSet(nrrd.get(), origin);
+    } else {
+        nrrdAxisInfoSet_va(nrrd.get(), nrrdAxisInfoSpacing, vs[0], vs[1], vs[2]);
+    }
+    NrrdIoState* nio = nrrdIoStateNew();
+    nio->encoding = nrrdEncodingGzip;
+    const int err = nrrdSave(path.c_str(), nrrd.get(), nio);
+    nrrdIoStateNix(nio);
+    if (err) {
+        char* e = biffGetDone(NRRD);
+        const std::string msg = e ? oneLine(e) : "unknown error";
+        free(e);
+        throw FileError(path, "cannot write NRRD: " + msg);
+    }
+}
+
+} // namespace
+
 void writeDense(const std::string& path, const openvdb::FloatGrid& grid, const openvdb::CoordBBox& box,
                 const std::string& format, const DenseWriteOptions& wo)
 {
@@ -357,89 +537,12 @@ void writeDense(const std::string& path, const openvdb::FloatGrid& grid, const o
         const auto o = grid.transform().indexToWorld(box.min());
         for (int r = 0; r < 3; ++r) m[r][3] = o[r];
     }
-    const auto dim = box.dim();
-    std::vector<float> values(size_t(dim[0]) * dim[1] * dim[2]);
-    auto acc = grid.getConstAccessor();
-    size_t n = 0;
-    for (int k = box.min()[2]; k <= box.max()[2]; ++k)
-        for (int j = box.min()[1]; j <= box.max()[1]; ++j)
-            for (int i = box.min()[0]; i <= box.max()[0]; ++i) values[n++] = acc.getValue(openvdb::Coord(i, j, k));
+    std::vector<float> values = denseValues(grid, box);
     const auto vs = grid.voxelSize();
-    if (format == "raw") {
-        std::ofstream out(path, std::ios::binary);
-        out.write(reinterpret_cast<const char*>(values.data()), std::streamsize(values.size() * sizeof(float)));
-        if (!out) throw FileError(path, "cannot write");
-    } else if (format == "nii") {
-        const int dims[8] = {3, dim[0], dim[1], dim[2], 1, 1, 1, 1};
-        nifti_image* nim = nifti_make_new_nim(dims, DT_FLOAT32, 0);
-        if (!nim) throw FileError(path, "cannot make a NIfTI header");
-        nim->dx = nim->pixdim[1] = float(vs[0]);
-        nim->dy = nim->pixdim[2] = float(vs[1]);
-        nim->dz = nim->pixdim[3] = float(vs[2]);
-        if (wo.oriented) {
-            mat44 a;
-            for (int r = 0; r < 4; ++r)
-                for (int c = 0; c < 4; ++c) a.m[r][c] = r < 3 ? float(m[r][c]) : (c == 3 ? 1.0f : 0.0f);
-            if (wo.qform) {
-                float qb, qc, qd, qx, qy, qz, dx, dy, dz, qfac;
-                nifti_mat44_to_quatern(a, &qb, &qc, &qd, &qx, &qy, &qz, &dx, &dy, &dz, &qfac);
-                nim->qform_code = NIFTI_XFORM_SCANNER_ANAT;
-                nim->quatern_b = qb; nim->quatern_c = qc; nim->quatern_d = qd;
-                nim->qoffset_x = qx; nim->qoffset_y = qy; nim->qoffset_z = qz;
-                nim->qfac = qfac;
-                nim->dx = nim->pixdim[1] = dx;
-                nim->dy = nim->pixdim[2] = dy;
-                nim->dz = nim->pixdim[3] = dz;
-                nim->pixdim[0] = qfac;
-                nim->qto_xyz = nifti_quatern_to_mat44(qb, qc, qd, qx, qy, qz, dx, dy, dz, qfac);
-                nim->sform_code = 0;
-            } else {
-                nim->sform_code = NIFTI_XFORM_SCANNER_ANAT;
-                nim->sto_xyz = a;
-                nim->qform_code = 0;
-            }
-        }
-        nim->data = values.data();
-        if (nifti_set_filenames(nim, path.c_str(), 0, 1) != 0) {
-            nim->data = nullptr;
-            nifti_image_free(nim);
-            throw FileError(path, "not a NIfTI file name");
-        }
-        nifti_image_write(nim);
-        nim->data = nullptr;
-        nifti_image_free(nim);
-        if (!fileReadable(path)) throw FileError(path, "cannot write");
-    } else if (format == "nrrd") {
-        std::unique_ptr<Nrrd, Nrrd* (*)(Nrrd*)> nrrd(nrrdNew(), nrrdNix);
-        if (nrrdWrap_va(nrrd.get(), values.data(), nrrdTypeFloat, 3, size_t(dim[0]), size_t(dim[1]), size_t(dim[2])))
-            throw FileError(path, "cannot wrap data as NRRD");
-        if (wo.oriented) {
-            if (wo.nrrdSpace != "RAS" && wo.nrrdSpace != "LPS")
-                throw UsageError("writeDense: NRRD space must be RAS or LPS, not '" + wo.nrrdSpace + "'");
-            const double f = wo.nrrdSpace == "LPS" ? -1.0 : 1.0; // LPS negates x and y of RAS
-            nrrdSpaceSet(nrrd.get(), f < 0 ? nrrdSpaceLeftPosteriorSuperior : nrrdSpaceRightAnteriorSuperior);
-            double d[3][NRRD_SPACE_DIM_MAX], origin[NRRD_SPACE_DIM_MAX];
-            for (int a = 0; a < 3; ++a)
-                for (int r = 0; r < 3; ++r) d[a][r] = (r < 2 ? f : 1.0) * m[r][a];
-            for (int r = 0; r < 3; ++r) origin[r] = (r < 2 ? f : 1.0) * m[r][3];
-            nrrdAxisInfoSet_va(nrrd.get(), nrrdAxisInfoSpaceDirection, d[0], d[1], d[2]);
-            nrrdSpaceOriginSet(nrrd.get(), origin);
-        } else {
-            nrrdAxisInfoSet_va(nrrd.get(), nrrdAxisInfoSpacing, vs[0], vs[1], vs[2]);
-        }
-        NrrdIoState* nio = nrrdIoStateNew();
-        nio->encoding = nrrdEncodingGzip;
-        const int err = nrrdSave(path.c_str(), nrrd.get(), nio);
-        nrrdIoStateNix(nio);
-        if (err) {
-            char* e = biffGetDone(NRRD);
-            const std::string msg = e ? oneLine(e) : "unknown error";
-            free(e);
-            throw FileError(path, "cannot write NRRD: " + msg);
-        }
-    } else {
-        throw UsageError("unknown dense format '" + format + "' (nii|nrrd|raw)");
-    }
+    if (format == "raw") writeRawDense(path, values);
+    else if (format == "nii") writeNiftiDense(path, values, box.dim(), vs, m, wo);
+    else if (format == "nrrd") writeNrrdDense(path, values, box.dim(), vs, m, wo);
+    else throw UsageError("unknown dense format '" + format + "' (nii|nrrd|raw)");
 }
 
 } // namespace exshade::io

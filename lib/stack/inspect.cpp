@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
+#include <optional>
 #include <sstream>
 
 namespace exshade::stack {
@@ -68,6 +70,98 @@ void scalarFacts(const GridT& g, GridFacts& f, std::vector<std::pair<float, uint
     }
 }
 
+/// Node counts, dense size, NaN/Inf and zero-vector counts, the shortest non-zero length and the
+/// (length, voxel count) list of a Vec3s grid; NaN and Inf vectors are counted, not listed.
+void vectorFacts(const Vec3SGrid& g, GridFacts& f, std::vector<std::pair<float, uint64_t>>& vals)
+{
+    f.isVector = true;
+    countNodes(g, f);
+    f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(Vec3s);
+    double minNZ = INFINITY;
+    for (auto it = g.cbeginValueOn(); it; ++it) {
+        const Vec3s v = *it;
+        const auto c = it.getVoxelCount();
+        bool nan = false, inf = false;
+        for (int k = 0; k < 3; ++k) { nan |= std::isnan(v[k]); inf |= std::isinf(v[k]); }
+        if (nan) { f.nanCount += c; continue; }
+        if (inf) { f.infCount += c; continue; }
+        if (v == Vec3s(0.0f)) f.zeroVectors += c;
+        else minNZ = std::min(minNZ, double(v.length()));
+        vals.push_back({v.length(), c});
+    }
+    f.minNonZeroLength = std::isfinite(minNZ) ? minNZ : 0.0;
+}
+
+/// The facts of one grid; a Vec3s grid named as a normal level is also entered in `levels`.
+GridFacts gridFacts(const GridBase::Ptr& g, std::map<std::string, Vec3SGrid::Ptr>& levels)
+{
+    GridFacts f;
+    f.name = g->getName();
+    f.valueType = g->valueType();
+    f.gridClass = GridBase::gridClassToString(g->getGridClass());
+    f.vectorType = GridBase::vecTypeToString(g->getVectorType());
+    f.voxelSize = g->voxelSize();
+    f.transform = g->constTransformPtr();
+    f.indexBox = g->evalActiveVoxelBoundingBox();
+    f.activeVoxels = g->activeVoxelCount();
+    f.memory = g->memUsage();
+    for (auto m = g->beginMeta(); m != g->endMeta(); ++m) f.metadata[m->first] = metaText(*m->second);
+    if (!f.indexBox.empty()) {
+        const BBoxd wb = g->transform().indexToWorld(f.indexBox);
+        f.worldMin = wb.min();
+        f.worldMax = wb.max();
+    }
+    std::vector<std::pair<float, uint64_t>> vals;
+    if (auto fg = GridBase::grid<FloatGrid>(g)) {
+        scalarFacts(*fg, f, vals);
+    } else if (auto dg = GridBase::grid<DoubleGrid>(g)) {
+        scalarFacts(*dg, f, vals);
+    } else if (auto vg = GridBase::grid<Vec3SGrid>(g)) {
+        vectorFacts(*vg, f, vals);
+        if (f.name.rfind("normal_level_", 0) == 0) levels[f.name] = vg;
+    } else {
+        f.leaves = g->baseTreePtr() ? g->baseTree().leafCount() : 0;
+    }
+    f.values = statistics(vals);
+    return f;
+}
+
+/// The mean angle, in degrees, between two normal levels over the active voxels of `self` where
+/// both are non-zero (longer than 0.5); none when there is no such voxel.
+std::optional<double> meanAngle(const Vec3SGrid& prev, const Vec3SGrid& self)
+{
+    auto acc = prev.getConstAccessor();
+    double sum = 0;
+    uint64_t n = 0;
+    for (auto it = self.cbeginValueOn(); it; ++it) {
+        const Vec3s a = *it, b = acc.getValue(it.getCoord());
+        const double la = a.length(), lb = b.length();
+        if (!(la > 0.5 && lb > 0.5)) continue;
+        sum += std::acos(std::clamp(double(a.dot(b)) / (la * lb), -1.0, 1.0)) * 180.0 / M_PI;
+        ++n;
+    }
+    if (!n) return std::nullopt;
+    return sum / double(n);
+}
+
+/// Mean angle between consecutive normal levels, over voxels where both are non-zero: set on
+/// each normal_level_i (i >= 1) whose level and level i-1 are both Vec3s grids.
+void levelAngles(std::vector<GridFacts>& grids, const std::map<std::string, Vec3SGrid::Ptr>& levels)
+{
+    for (auto& f : grids) {
+        if (f.name.rfind("normal_level_", 0) != 0) continue;
+        char* end = nullptr;
+        const long li = std::strtol(f.name.c_str() + 13, &end, 10);
+        if (*end != '\0' || li < 1 || li > 1000000) continue; // not a level name exshade writes
+        const int i = int(li);
+        // both must be Vec3s grids: a grid of another type under a level's name is listed with its
+        // facts but has no angle (and levels[] would hold no grid for it)
+        const auto prev = levels.find("normal_level_" + std::to_string(i - 1)), self = levels.find(f.name);
+        if (prev == levels.end() || self == levels.end() || !prev->second || !self->second) continue;
+        if (const auto angle = meanAngle(*prev->second, *self->second)) f.angleToPrevious = angle;
+    }
+}
+
 } // namespace
 
 FileFacts describeFile(const std::string& path)
@@ -80,75 +174,8 @@ FileFacts describeFile(const std::string& path)
     for (auto it = meta->beginMeta(); it != meta->endMeta(); ++it) facts.metadata[it->first] = metaText(*it->second);
     facts.isStack = facts.metadata.count("exshade_format_version") > 0;
     std::map<std::string, Vec3SGrid::Ptr> levels;
-    for (const auto& g : *grids) {
-        GridFacts f;
-        f.name = g->getName();
-        f.valueType = g->valueType();
-        f.gridClass = GridBase::gridClassToString(g->getGridClass());
-        f.vectorType = GridBase::vecTypeToString(g->getVectorType());
-        f.voxelSize = g->voxelSize();
-        f.transform = g->constTransformPtr();
-        f.indexBox = g->evalActiveVoxelBoundingBox();
-        f.activeVoxels = g->activeVoxelCount();
-        f.memory = g->memUsage();
-        for (auto m = g->beginMeta(); m != g->endMeta(); ++m) f.metadata[m->first] = metaText(*m->second);
-        if (!f.indexBox.empty()) {
-            const BBoxd wb = g->transform().indexToWorld(f.indexBox);
-            f.worldMin = wb.min();
-            f.worldMax = wb.max();
-        }
-        std::vector<std::pair<float, uint64_t>> vals;
-        if (auto fg = GridBase::grid<FloatGrid>(g)) {
-            scalarFacts(*fg, f, vals);
-        } else if (auto dg = GridBase::grid<DoubleGrid>(g)) {
-            scalarFacts(*dg, f, vals);
-        } else if (auto vg = GridBase::grid<Vec3SGrid>(g)) {
-            f.isVector = true;
-            countNodes(*vg, f);
-            f.denseBytes = f.indexBox.empty() ? 0 : f.indexBox.volume() * sizeof(Vec3s);
-            double minNZ = INFINITY;
-            for (auto it = vg->cbeginValueOn(); it; ++it) {
-                const Vec3s v = *it;
-                const auto c = it.getVoxelCount();
-                bool nan = false, inf = false;
-                for (int k = 0; k < 3; ++k) { nan |= std::isnan(v[k]); inf |= std::isinf(v[k]); }
-                if (nan) { f.nanCount += c; continue; }
-                if (inf) { f.infCount += c; continue; }
-                if (v == Vec3s(0.0f)) f.zeroVectors += c;
-                else minNZ = std::min(minNZ, double(v.length()));
-                vals.push_back({v.length(), c});
-            }
-            f.minNonZeroLength = std::isfinite(minNZ) ? minNZ : 0.0;
-            if (f.name.rfind("normal_level_", 0) == 0) levels[f.name] = vg;
-        } else {
-            f.leaves = g->baseTreePtr() ? g->baseTree().leafCount() : 0;
-        }
-        f.values = statistics(vals);
-        facts.grids.push_back(std::move(f));
-    }
-    // mean angle between consecutive normal levels, over voxels where both are non-zero
-    for (auto& f : facts.grids) {
-        if (f.name.rfind("normal_level_", 0) != 0) continue;
-        char* end = nullptr;
-        const long li = std::strtol(f.name.c_str() + 13, &end, 10);
-        if (*end != '\0' || li < 1 || li > 1000000) continue; // not a level name exshade writes
-        const int i = int(li);
-        // both must be Vec3s grids: a grid of another type under a level's name is listed with its
-        // facts but has no angle (and levels[] would hold no grid for it)
-        const auto prev = levels.find("normal_level_" + std::to_string(i - 1)), self = levels.find(f.name);
-        if (prev == levels.end() || self == levels.end() || !prev->second || !self->second) continue;
-        auto acc = prev->second->getConstAccessor();
-        double sum = 0;
-        uint64_t n = 0;
-        for (auto it = self->second->cbeginValueOn(); it; ++it) {
-            const Vec3s a = *it, b = acc.getValue(it.getCoord());
-            const double la = a.length(), lb = b.length();
-            if (!(la > 0.5 && lb > 0.5)) continue;
-            sum += std::acos(std::clamp(double(a.dot(b)) / (la * lb), -1.0, 1.0)) * 180.0 / M_PI;
-            ++n;
-        }
-        if (n) f.angleToPrevious = sum / double(n);
-    }
+    for (const auto& g : *grids) facts.grids.push_back(gridFacts(g, levels));
+    levelAngles(facts.grids, levels);
     return facts;
 }
 

@@ -20,66 +20,46 @@ void PrepOptions::validate() const
         throw UsageError("--spacing: the product of the three spacings must be at least 3e-15 (OpenVDB's scale maps)");
 }
 
-PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
+namespace {
+
+/// Resource bound, before the work: the gradient and every normal level hold a Vec3 per voxel
+/// of N (the visible set, dilated), smoothing two more, all in leaves of ~15% overhead.
+void checkMemory(const io::Volume& volume, const classify::Result& c, const PrepOptions& o)
 {
-    o.validate();
-    PrepResult r;
-    Timer t;
-    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds()}); t.reset(); };
-
-    auto copts = o.classify;
-    copts.estimatorRadius = gradient::estimatorRadius(o.estimator);
-    r.classification = classify::classify(volume, copts);
-    const auto& c = r.classification;
-    lap("classify");
-
-    // Resource bound, before the work: the gradient and every normal level hold a Vec3 per voxel
-    // of N (the visible set, dilated), smoothing two more, all in leaves of ~15% overhead.
-    {
-        const double voxels = double(c.normals->activeVoxelCount());
-        const double need = voxels * (12.0 * double(o.smooth.levels + 3) + 8.0) * 1.15;
-        const double limit = double(io::memoryLimitBytes());
-        if (need > limit) {
-            std::ostringstream os;
-            os << std::fixed << std::setprecision(0) << "its " << voxels << " visible voxels need about "
-               << need / 1048576.0 << " MiB for the gradient and " << o.smooth.levels << " normal level(s), more than the "
-               << limit / 1048576.0 << " MiB limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB): raise --threshold "
-               << "or use fewer --levels";
-            throw FileError(volume.source, os.str());
-        }
+    const double voxels = double(c.normals->activeVoxelCount());
+    const double need = voxels * (12.0 * double(o.smooth.levels + 3) + 8.0) * 1.15;
+    const double limit = double(io::memoryLimitBytes());
+    if (need > limit) {
+        std::ostringstream os;
+        os << std::fixed << std::setprecision(0) << "its " << voxels << " visible voxels need about "
+           << need / 1048576.0 << " MiB for the gradient and " << o.smooth.levels << " normal level(s), more than the "
+           << limit / 1048576.0 << " MiB limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB): raise --threshold "
+           << "or use fewer --levels";
+        throw FileError(volume.source, os.str());
     }
+}
 
-    auto grad = gradient::estimate(*c.density, *c.normals, volume.dataBox, o.estimator);
-    lap("gradient " + gradient::estimatorName(o.estimator));
-
-    const openvdb::Vec3d vs = c.density->voxelSize();
-    const double minSpacing = std::min({vs[0], vs[1], vs[2]});
-    const float minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
-    auto level0 = gradient::normalize(*grad, minLength);
-    // the smoothing scale, in world units: given, or from the visible set's size
-    SmoothOptions smooth = o.smooth;
-    if (!(smooth.scale > 0.0)) {
-        const openvdb::CoordBBox nb = c.normals->evalActiveVoxelBoundingBox();
-        openvdb::Vec3d lo(INFINITY), hi(-INFINITY);
-        for (int k = 0; k < 8 && !nb.empty(); ++k) {
-            const openvdb::Vec3d w = c.density->indexToWorld(openvdb::Vec3d(
-                (k & 1) ? nb.max()[0] : nb.min()[0], (k & 2) ? nb.max()[1] : nb.min()[1], (k & 4) ? nb.max()[2] : nb.min()[2]));
-            lo = openvdb::math::minComponent(lo, w);
-            hi = openvdb::math::maxComponent(hi, w);
-        }
-        const double diag = nb.empty() ? minSpacing : (hi - lo).length();
-        smooth.scale = defaultScale(diag, minSpacing);
+/// The automatic smoothing scale, in world units: defaultScale of the diagonal of N's world
+/// bounding box (of the smallest spacing when N is empty).
+double visibleSetScale(const classify::Result& c, double minSpacing)
+{
+    const openvdb::CoordBBox nb = c.normals->evalActiveVoxelBoundingBox();
+    openvdb::Vec3d lo(INFINITY), hi(-INFINITY);
+    for (int k = 0; k < 8 && !nb.empty(); ++k) {
+        const openvdb::Vec3d w = c.density->indexToWorld(openvdb::Vec3d((k & 1) ? nb.max()[0] : nb.min()[0],
+                                                                        (k & 2) ? nb.max()[1] : nb.min()[1],
+                                                                        (k & 4) ? nb.max()[2] : nb.min()[2]));
+        lo = openvdb::math::minComponent(lo, w);
+        hi = openvdb::math::maxComponent(hi, w);
     }
-    Progress bar("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
-    const auto levels = buildLevels(level0, c.density.get(), smooth, [&] { bar.add(1); });
-    bar.finish();
-    lap("smooth " + filterName(o.smooth.filter) + " x" + std::to_string(o.smooth.levels - 1));
+    const double diag = nb.empty() ? minSpacing : (hi - lo).length();
+    return defaultScale(diag, minSpacing);
+}
 
-    Stack& s = r.stack;
-    s.density = c.density;
-    s.gradient = grad;
-    s.levels = levels;
-    StackInfo& in = s.info;
+/// The stack's metadata: how it was made (estimator, filter, the smoothing at `scale`), the
+/// classification's threshold and statistics, and the source's frame.
+void fillInfo(StackInfo& in, const io::Volume& volume, const classify::Result& c, const PrepOptions& o, double scale)
+{
     in.estimator = gradient::estimatorName(o.estimator);
     in.filter = filterName(o.smooth.filter);
     in.source = volume.source;
@@ -93,15 +73,53 @@ PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
     in.p01 = c.stats.p01;
     in.p50 = c.stats.p50;
     in.p99 = c.stats.p99;
-    in.scale = smooth.scale;
+    in.scale = scale;
     in.rangeSigma = o.smooth.rangeSigma;
     in.densitySigma = o.smooth.densitySigma;
     in.denseTaps = o.smooth.denseTaps;
-    for (int i = 0; i < o.smooth.levels; ++i) in.levelSigmas.push_back(levelSigma(smooth.scale, i));
+    for (int i = 0; i < o.smooth.levels; ++i) in.levelSigmas.push_back(levelSigma(scale, i));
     in.up = volume.up;
     in.frame = io::frameName(volume.frame);
     in.frameSource = volume.frameSource;
     in.half = o.half;
+}
+
+} // namespace
+
+PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
+{
+    o.validate();
+    PrepResult r;
+    Timer t;
+    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds()}); t.reset(); };
+
+    auto copts = o.classify;
+    copts.estimatorRadius = gradient::estimatorRadius(o.estimator);
+    r.classification = classify::classify(volume, copts);
+    const auto& c = r.classification;
+    lap("classify");
+
+    checkMemory(volume, c, o);
+    auto grad = gradient::estimate(*c.density, *c.normals, volume.dataBox, o.estimator);
+    lap("gradient " + gradient::estimatorName(o.estimator));
+
+    const openvdb::Vec3d vs = c.density->voxelSize();
+    const double minSpacing = std::min({vs[0], vs[1], vs[2]});
+    const float minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
+    auto level0 = gradient::normalize(*grad, minLength);
+    // the smoothing scale, in world units: given, or from the visible set's size
+    SmoothOptions smooth = o.smooth;
+    if (!(smooth.scale > 0.0)) smooth.scale = visibleSetScale(c, minSpacing);
+    Progress bar("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
+    const auto levels = buildLevels(level0, c.density.get(), smooth, [&] { bar.add(1); });
+    bar.finish();
+    lap("smooth " + filterName(o.smooth.filter) + " x" + std::to_string(o.smooth.levels - 1));
+
+    Stack& s = r.stack;
+    s.density = c.density;
+    s.gradient = grad;
+    s.levels = levels;
+    fillInfo(s.info, volume, c, o, smooth.scale);
     return r;
 }
 

@@ -138,40 +138,40 @@ std::optional<Stack> readStackIfStack(const std::string& path, const StackReadOp
 }
 
 namespace {
-std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOptions& options)
+/// The stack's metadata, each number finite, the up vector non-zero and the frame one exshade
+/// knows; a file of another format version is a FileError.
+StackInfo readInfo(const std::string& path, const MetaMap& meta)
 {
-    const auto contents = exshade::io::readVdbMetadata(path);
-    const MetaMap::Ptr meta = contents.metadata;
-    Stack s;
-    StackInfo& in = s.info;
+    StackInfo in;
     const StackInfo defaults;
-    if (!meta || !(*meta)["exshade_format_version"]) return std::nullopt;
-    in.formatVersion = metaOr<int, Int32Metadata>(*meta, "exshade_format_version", 0);
+    in.formatVersion = metaOr<int, Int32Metadata>(meta, "exshade_format_version", 0);
     if (in.formatVersion != kFormatVersion)
         throw FileError(path, "stack format version " + std::to_string(in.formatVersion) +
-                                  " is not supported (this exshade reads version " + std::to_string(kFormatVersion) + ")");
-    in.estimator = metaOr<std::string, StringMetadata>(*meta, "exshade_estimator", "");
-    in.filter = metaOr<std::string, StringMetadata>(*meta, "exshade_filter", "");
-    in.scale = metaOr<double, DoubleMetadata>(*meta, "exshade_scale", defaults.scale);
-    in.rangeSigma = metaOr<double, DoubleMetadata>(*meta, "exshade_range_sigma", defaults.rangeSigma);
-    in.densitySigma = metaOr<double, DoubleMetadata>(*meta, "exshade_density_sigma", defaults.densitySigma);
-    in.denseTaps = metaOr<bool, BoolMetadata>(*meta, "exshade_dense_taps", false); // older stacks: sparse
-    in.levelSigmas = splitDoubles(path, "exshade_level_sigmas", metaOr<std::string, StringMetadata>(*meta, "exshade_level_sigmas", ""));
-    in.source = metaOr<std::string, StringMetadata>(*meta, "exshade_source", "");
-    in.toolVersion = metaOr<std::string, StringMetadata>(*meta, "exshade_tool_version", "");
-    in.commandLine = metaOr<std::string, StringMetadata>(*meta, "exshade_command_line", "");
-    in.valueTransform = metaOr<std::string, StringMetadata>(*meta, "exshade_value_transform", "none");
-    in.thresholdRule = metaOr<std::string, StringMetadata>(*meta, "exshade_threshold_rule", "");
-    in.thresholdLo = metaOr<double, DoubleMetadata>(*meta, "exshade_threshold_lo", 0);
-    in.thresholdHi = metaOr<double, DoubleMetadata>(*meta, "exshade_threshold_hi", 0);
-    in.valueMin = metaOr<double, DoubleMetadata>(*meta, "exshade_value_min", 0);
-    in.valueMax = metaOr<double, DoubleMetadata>(*meta, "exshade_value_max", 0);
-    in.otsu = metaOr<double, DoubleMetadata>(*meta, "exshade_value_otsu", 0);
-    in.p01 = metaOr<double, DoubleMetadata>(*meta, "exshade_visible_p01", 0);
-    in.p50 = metaOr<double, DoubleMetadata>(*meta, "exshade_visible_p50", 0);
-    in.p99 = metaOr<double, DoubleMetadata>(*meta, "exshade_visible_p99", 0);
-    in.half = metaOr<bool, BoolMetadata>(*meta, "exshade_half", false);
-    const Vec3d up = metaOr<Vec3d, Vec3DMetadata>(*meta, "exshade_up", Vec3d(0, 1, 0));
+                                  " is not supported (this exshade reads version " +
+                                  std::to_string(kFormatVersion) + ")");
+    in.estimator = metaOr<std::string, StringMetadata>(meta, "exshade_estimator", "");
+    in.filter = metaOr<std::string, StringMetadata>(meta, "exshade_filter", "");
+    in.scale = metaOr<double, DoubleMetadata>(meta, "exshade_scale", defaults.scale);
+    in.rangeSigma = metaOr<double, DoubleMetadata>(meta, "exshade_range_sigma", defaults.rangeSigma);
+    in.densitySigma = metaOr<double, DoubleMetadata>(meta, "exshade_density_sigma", defaults.densitySigma);
+    in.denseTaps = metaOr<bool, BoolMetadata>(meta, "exshade_dense_taps", false); // older stacks: sparse
+    in.levelSigmas = splitDoubles(path, "exshade_level_sigmas",
+                                  metaOr<std::string, StringMetadata>(meta, "exshade_level_sigmas", ""));
+    in.source = metaOr<std::string, StringMetadata>(meta, "exshade_source", "");
+    in.toolVersion = metaOr<std::string, StringMetadata>(meta, "exshade_tool_version", "");
+    in.commandLine = metaOr<std::string, StringMetadata>(meta, "exshade_command_line", "");
+    in.valueTransform = metaOr<std::string, StringMetadata>(meta, "exshade_value_transform", "none");
+    in.thresholdRule = metaOr<std::string, StringMetadata>(meta, "exshade_threshold_rule", "");
+    in.thresholdLo = metaOr<double, DoubleMetadata>(meta, "exshade_threshold_lo", 0);
+    in.thresholdHi = metaOr<double, DoubleMetadata>(meta, "exshade_threshold_hi", 0);
+    in.valueMin = metaOr<double, DoubleMetadata>(meta, "exshade_value_min", 0);
+    in.valueMax = metaOr<double, DoubleMetadata>(meta, "exshade_value_max", 0);
+    in.otsu = metaOr<double, DoubleMetadata>(meta, "exshade_value_otsu", 0);
+    in.p01 = metaOr<double, DoubleMetadata>(meta, "exshade_visible_p01", 0);
+    in.p50 = metaOr<double, DoubleMetadata>(meta, "exshade_visible_p50", 0);
+    in.p99 = metaOr<double, DoubleMetadata>(meta, "exshade_visible_p99", 0);
+    in.half = metaOr<bool, BoolMetadata>(meta, "exshade_half", false);
+    const Vec3d up = metaOr<Vec3d, Vec3DMetadata>(meta, "exshade_up", Vec3d(0, 1, 0));
     in.up = {up[0], up[1], up[2]};
     // every number the renderer and inspect compute with must be finite (a NaN threshold would
     // make a NaN transfer function, a NaN up a NaN camera)
@@ -184,18 +184,36 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     for (const auto& [key, value] : numbers)
         if (!std::isfinite(value)) throw FileError(path, std::string(key) + " is not a finite number");
     if (!(up.length() > 0.0)) throw FileError(path, "exshade_up is the zero vector");
-    in.frame = metaOr<std::string, StringMetadata>(*meta, "exshade_frame", defaults.frame);
+    in.frame = metaOr<std::string, StringMetadata>(meta, "exshade_frame", defaults.frame);
     if (in.frame != "RAS" && in.frame != "none")
         throw FileError(path, "exshade_frame is '" + in.frame + "' (expected RAS or none)");
-    in.frameSource = metaOr<std::string, StringMetadata>(*meta, "exshade_frame_source", "");
-    const int nlevels = metaOr<int, Int32Metadata>(*meta, "exshade_levels", 0);
+    in.frameSource = metaOr<std::string, StringMetadata>(meta, "exshade_frame_source", "");
+    return in;
+}
+
+/// exshade_levels: at least 1, at most kMaxLevels, and no more than the file's `gridCount` grids
+/// hold besides the density.
+int levelCount(const std::string& path, const MetaMap& meta, size_t gridCount)
+{
+    const int nlevels = metaOr<int, Int32Metadata>(meta, "exshade_levels", 0);
     if (nlevels < 1) throw FileError(path, "exshade_levels is missing or < 1");
     if (nlevels > kMaxLevels)
         throw FileError(path, "exshade_levels is " + std::to_string(nlevels) + ", more than the " +
                                   std::to_string(kMaxLevels) + " a stack holds");
-    if (size_t(nlevels) + 1 > contents.summary.grids.size())
+    if (size_t(nlevels) + 1 > gridCount)
         throw FileError(path, "exshade_levels is " + std::to_string(nlevels) + ", but the file holds only " +
-                                  std::to_string(contents.summary.grids.size()) + " grids");
+                                  std::to_string(gridCount) + " grids");
+    return nlevels;
+}
+
+std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOptions& options)
+{
+    const auto contents = exshade::io::readVdbMetadata(path);
+    const MetaMap::Ptr meta = contents.metadata;
+    if (!meta || !(*meta)["exshade_format_version"]) return std::nullopt;
+    Stack s;
+    s.info = readInfo(path, *meta);
+    const int nlevels = levelCount(path, *meta, contents.summary.grids.size());
 
     std::vector<std::string> names{"density"};
     if (options.gradient) names.push_back("gradient");
