@@ -836,35 +836,16 @@ TEST(Shading, TheBatchedShaderGivesEachLaneTheUnbatchedShadesBits)
 
 namespace {
 
-/// The exaggerated shader in batches of one, each sample shaded by its one-sample path
-/// (operator(): the scalar body) instead of the 4-float lanes.
+/// The exaggerated shader one sample at a time (its one-sample path, operator(): the scalar
+/// body) instead of in batches of 4-float lanes.
 template<int L>
 struct OneByOne : render::detail::ShadeExaggerated<L> {
-    using Base = render::detail::ShadeExaggerated<L>;
     static constexpr int kBatch = 1;
-    using Base::Base;
-    int push(const render::LatticePoint& p, double t, const render::SampleSite& site)
+    using render::detail::ShadeExaggerated<L>::ShadeExaggerated;
+    float shadeOne(const render::LatticePoint& p, double t, const render::SampleSite& site, glm::vec3& n0, float* terms)
     {
-        mP = p, mT = t, mSite = site, mCount = 1;
-        return 0;
+        return (*this)(p, t, site, n0, terms);
     }
-    int pending() const { return mCount; }
-    void run(float* s, glm::vec3* n0, float (*terms)[1])
-    {
-        glm::vec3 n;
-        float t[shading::kMaxLevels];
-        s[0] = (*this)(mP, mT, mSite, n, t);
-        if (n0) n0[0] = n;
-        if (terms)
-            for (int i = 0; i < L; ++i) terms[i][0] = t[i];
-        mCount = 0;
-    }
-
-private:
-    render::LatticePoint mP;
-    double mT = 0.0;
-    render::SampleSite mSite;
-    int mCount = 0;
 };
 
 } // namespace

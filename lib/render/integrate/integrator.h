@@ -60,8 +60,7 @@ public:
 
     explicit Integrator(const FrameJob& job)
         : mJob(job), mScene(job.scene), mTable(job.scene.table()), mDt(job.scene.stepWorld()),
-          mStopAt(stopOpacity(job.options.termination)), mWalk(walkFor<Walk>(job.scene)), mShade(job.context),
-          mTerms(Layers ? mShade.termCount() : 0),
+          mStopAt(stopOpacity(job.options.termination)),
           mRows(job.scene.stack().density->transform(), mDt, job.scene.indexBox(), kSkip ? &job.scene.marchBox() : nullptr,
                 std::max(job.tile, 1)) {}
 
@@ -72,47 +71,63 @@ public:
             bar.add(uint64_t(r.size()));
             return;
         }
+        // the walk and the shader are the task's locals (their state on its stack, as the loop's)
+        Walk walk = walkFor<Walk>(mScene);
+        S shade(mJob.context);
+        const int nterms = Layers ? shade.termCount() : 0;
         const int W = mJob.camera.width(), H = mJob.camera.height(), tile = mJob.tile;
         for (int ti = r.begin(); ti != r.end(); ++ti) {
             const int x0 = (ti % mJob.tilesX) * tile, y0 = (ti / mJob.tilesX) * tile;
             for (int py = y0; py < std::min(H, y0 + tile); ++py) {
                 const int nrays = mRows.setup(mJob.camera, x0, py, std::min(W, x0 + tile) - x0);
-                for (int i = 0; i < nrays; ++i) ray(mRows.at(i), size_t(py) * size_t(W) + size_t(mRows.at(i).px));
+                for (int i = 0; i < nrays; ++i)
+                    ray(mRows.at(i), size_t(py) * size_t(W) + size_t(mRows.at(i).px), walk, shade, nterms);
             }
             bar.add(1);
         }
         ts.samples += mSamples;
         ts.shaded += mShaded;
-        ts.jumps += mWalk.jumps();
+        ts.jumps += walk.jumps();
         mSamples = mShaded = 0;
     }
 
 private:
     /// One ray: its samples composited front to back into pixel pi.
-    void ray(const RaySetup& rs, size_t pi)
+    EXSHADE_ALWAYS_INLINE void ray(const RaySetup& rs, size_t pi, Walk& walk, S& shade, int nterms)
     {
-        mShade.beginRay(rs.ow, rs.dw);
+        // the loop's invariants in locals: no load through this in the loop
+        const TransferTable& table = mTable;
+        const double dt = mDt;
+        const float stopAt = mStopAt;
+        shade.beginRay(rs.ow, rs.dw);
         RaySums<B, Layers, Aux> sums;
         uint64_t nSamples = 0, nShaded = 0; // in registers, added to the totals at the end
         // one sample at lattice index k, point p (its cell at `offset` in the walk's leaf block);
         // true once the ray's opacity reaches the termination. No call in it: a call would keep
         // the ray's sums in memory, every vector register being the caller's to save.
         const auto sample = [&](int64_t k, const LatticePoint& p, int offset) EXSHADE_ALWAYS_INLINE_LAMBDA {
-            const double t = double(k) * mDt;
-            const float v = mWalk.density(p, offset);
+            const double t = double(k) * dt;
+            const float v = walk.density(p, offset);
             ++nSamples;
-            const auto c = mTable(v);
+            const auto c = table(v);
             if (c[3] <= 0.0f) return false;
             ++nShaded;
-            const int j = mShade.push(p, t, mWalk.site(offset));
-            sums.add(j, (1.0f - sums.A) * c[3], &c[0], t);
-            if (j + 1 == B) sums.flush(mShade, mTerms);
-            return sums.A >= mStopAt;
+            const float w = (1.0f - sums.A) * c[3];
+            if constexpr (B == 1) {
+                sums.addOne(shade, p, t, walk.site(offset), w, &c[0]);
+            } else { // the shade later, with the batch's other lanes
+                const int j = shade.push(p, t, walk.site(offset));
+                sums.add(j, w, &c[0], t);
+                if (j + 1 == B) sums.flush(shade, nterms);
+            }
+            return sums.A >= stopAt;
         };
-        mWalk.begin(rs.lattice, rs.k0, rs.k1);
-        mWalk.visit(sample);
-        if (mShade.pending() > 0) sums.flush(mShade, mTerms);
-        sums.write(mJob.image, pi, size_t(mJob.camera.width()) * mJob.camera.height() * 3, mTerms);
+        walk.begin(rs.lattice, rs.k0, rs.k1);
+        walk.visit(sample);
+        if constexpr (B > 1) {
+            if (shade.pending() > 0) sums.flush(shade, nterms);
+        }
+        sums.write(mJob.image, pi, size_t(mJob.camera.width()) * mJob.camera.height() * 3, nterms);
         mSamples += nSamples;
         mShaded += nShaded;
     }
@@ -122,9 +137,6 @@ private:
     const TransferTable& mTable;
     const double mDt;
     const float mStopAt; ///< a float compare in the loop
-    Walk mWalk;
-    S mShade;
-    const int mTerms;
     RowRays mRows;
     uint64_t mSamples = 0, mShaded = 0;
 };

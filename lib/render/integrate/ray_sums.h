@@ -1,13 +1,16 @@
 // exshade/render/integrate/ray_sums.h — one ray's front-to-back sums, for the planes a frame writes.
-// Contract: add() composites a sample of opacity weight w = (1 - A) alpha and colour c at once
-// (the opacity never depends on the shade) and holds its colour weights in the shader's lane j
-// until flush() has the batch shaded; flush() adds the lanes' shaded colours (and term layers, and
-// normals) in sample order, so every sum is the one a shader of one lane makes. Layers: the
+// Contract: a shader of one lane is called as each sample is met (addOne); for a batched shader,
+// add() composites a sample of opacity weight w = (1 - A) alpha and colour c at once (the opacity
+// never depends on the shade) and holds its colour weights in the shader's lane j until flush()
+// has the batch shaded; flush() adds the lanes' shaded colours (and term layers, and normals) in
+// sample order. Both add w c_ch s, w c_ch term_i and w n in the same order, so every sum is the
+// one a shader of one lane makes. Layers: the
 // albedo and the exaggerated terms are summed; Aux: the depth and N sums (a plane beyond the
 // colour was asked for). write() stores the sums in the image's planes at pixel pi.
 #pragma once
 #include "common/inline.h"
 #include "image/image.h"
+#include "render/march/lattice.h"
 #include "shading/shading.h"
 #include <glm/glm.hpp>
 #include <cstddef>
@@ -21,16 +24,41 @@ struct RaySums {
     glm::vec3 sNormal{0.0f};
     float bw[B], bwc[B][3]; ///< the pending lanes' opacity weights and colour weights
 
-    /// Composites the sample in lane j: weight w, transfer colour c (c[3] its opacity), distance t.
-    EXSHADE_ALWAYS_INLINE void add(int j, float w, const float* c, double t)
+    /// The opacity and depth sums of a sample of weight w at distance t.
+    EXSHADE_ALWAYS_INLINE void composite(float w, double t)
     {
-        bw[j] = w;
-        for (int ch = 0; ch < 3; ++ch) bwc[j][ch] = w * c[ch];
         A += w;
         if (Aux) {
             sDepth += w * float(t);
             wDepth += w;
         }
+    }
+
+    /// A sample of weight w and transfer colour c (c[3] its opacity) at point p, distance t,
+    /// shaded at once by a shader of one lane.
+    template<class S, class Site>
+    EXSHADE_ALWAYS_INLINE void addOne(S& shade, const LatticePoint& p, double t, const Site& site, float w, const float* c)
+    {
+        glm::vec3 n0;
+        float terms[shading::kMaxLevels]; // a model with terms writes them all, layers or not
+        const float s = shade.shadeOne(p, t, site, n0, terms);
+        const float wc[3] = {w * c[0], w * c[1], w * c[2]};
+        for (int ch = 0; ch < 3; ++ch) C[ch] += wc[ch] * s;
+        if (Layers) {
+            for (int ch = 0; ch < 3; ++ch) alb[ch] += wc[ch];
+            for (int i = 0; i < shade.termCount(); ++i)
+                for (int ch = 0; ch < 3; ++ch) lay[i][ch] += wc[ch] * terms[i];
+        }
+        if (Aux && S::kNormals) sNormal += w * n0;
+        composite(w, t);
+    }
+
+    /// Holds the sample in a batched shader's lane j: weight w, transfer colour c.
+    EXSHADE_ALWAYS_INLINE void add(int j, float w, const float* c, double t)
+    {
+        bw[j] = w;
+        for (int ch = 0; ch < 3; ++ch) bwc[j][ch] = w * c[ch];
+        composite(w, t);
     }
 
     /// Has `shade` shade its pending lanes and adds their colours, terms and normals in order.

@@ -6,6 +6,7 @@
 // every sample is transparent). stopOpacity turns the termination opacity into the float the
 // integrator compares with.
 #pragma once
+#include "common/inline.h"
 #include "render/march/lattice.h"
 #include <openvdb/openvdb.h>
 #include <algorithm>
@@ -52,7 +53,7 @@ inline int64_t ceilToInt(double x)
 /// raySpan's first stage: ka, the first lattice index of the ray o + t d (step dt) in
 /// `indexBox` (the lattice's anchor), and [k0, k1] = [ka, kb], its lattice indices in the box;
 /// false when there is none.
-inline bool anchorSpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, int64_t& ka, int64_t& k0,
+EXSHADE_NOINLINE inline bool anchorSpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& indexBox, int64_t& ka, int64_t& k0,
                        int64_t& k1)
 {
     double t0, t1;
@@ -68,7 +69,7 @@ inline bool anchorSpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& i
 /// and by a step at each end, so that it keeps every k whose lattice point lies in the march box.
 /// The slabs are cut by multiplying with reciprocals (within a few ulps of dividing: far inside
 /// the step's margin), so a ray pays 4 divisions here instead of 8. False when nothing is left.
-inline bool cutSpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& marchBox, int64_t ka, int64_t& k0,
+EXSHADE_NOINLINE inline bool cutSpan(const Vec3d& o, const Vec3d& d, double dt, const BBoxd& marchBox, int64_t ka, int64_t& k0,
                     int64_t& k1)
 {
     const double drift = double(k1 - ka + 2) / RayLattice::kOne + 1e-6; // twice the bound, and double rounding

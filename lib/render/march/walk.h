@@ -42,7 +42,7 @@ public:
     /// bricks, not empty), leaves are found through it.
     explicit LatticeWalk(const openvdb::MaskTree& occupancy, const DensityBricks* bricks = nullptr,
                          const LeafMap* map = nullptr, const openvdb::FloatTree* density = nullptr)
-        : mAcc(occupancy), mBlocks(bricks, occupancy.leafCount(), density), mMap(map && !map->empty() ? map : nullptr)
+        : mAcc(occupancy), mMap(map && !map->empty() ? map : nullptr), mBlocks(bricks, occupancy.leafCount(), density)
     {
     }
 
@@ -254,7 +254,6 @@ private:
     }
 
     openvdb::tree::ValueAccessor<const openvdb::MaskTree> mAcc;
-    BlockSource mBlocks;
     const LeafMap* mMap;
     using LeafMask = openvdb::MaskTree::LeafNodeType::NodeMaskType;
     static_assert(LeafMask::WORD_COUNT == 8, "a leaf's mask is 8 words of 64 bits, one per local x");
@@ -272,6 +271,7 @@ private:
     RayLattice::Fixed mS[3] = {0, 0, 0}; ///< the lattice's step
     int64_t mK = 0, mK1 = -1;
     uint64_t mJumps = 0;
+    BlockSource mBlocks; ///< last: its gather accessor and cache are cold
 };
 
 } // namespace exshade::render

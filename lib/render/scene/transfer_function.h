@@ -7,6 +7,7 @@
 // colour-map JSON ([{"RGBPoints": [x, r, g, b, ...], "Points": [x, a, mid, sharp, ...]?}]).
 // Throws FileError (file) or UsageError (preset name) naming the problem.
 #pragma once
+#include "common/inline.h"
 #include <algorithm>
 #include <array>
 #include <cstring>
@@ -78,7 +79,7 @@ struct TransferTable {
         const int j = std::min(size - 1, fb > float(int(fb)) ? int(fb) + 1 : int(fb));
         return visiblePrefix[j + 1] - visiblePrefix[i] > 0;
     }
-    float position(float v) const
+    EXSHADE_ALWAYS_INLINE float position(float v) const
     {
         const float f = (v - lo) * scale;
         // max(0, f) first, so that a NaN lands on entry 0, never on an out-of-range index. GCC
@@ -89,7 +90,7 @@ struct TransferTable {
     /// Colour and opacity at v, linear between entries. rgba holds a copy of the last entry past
     /// the end, so the upper neighbour needs no bound check; the four channels blend as one vector
     /// (the same IEEE operations per channel as four scalar blends).
-    std::array<float, 4> operator()(float v) const
+    EXSHADE_ALWAYS_INLINE std::array<float, 4> operator()(float v) const // per sample: inlined into the loop
     {
         using Float4 = float __attribute__((vector_size(16)));
         const float f = position(v);

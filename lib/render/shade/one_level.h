@@ -6,7 +6,10 @@
 #pragma once
 #include "render/shade/context.h"
 #include "render/shade/normals.h"
+#include "render/march/lattice.h"
+#include "render/march/sample_site.h"
 #include "render/shade/one_sample.h"
+#include "common/inline.h"
 #include <stdexcept>
 
 namespace exshade::render::detail {
@@ -22,13 +25,13 @@ inline const NormalPack& packHolding(const FrameContext& f, int first, int count
 }
 
 template<bool Toon>
-struct ShadeOneLevel : OneSample<ShadeOneLevel<Toon>> {
+struct ShadeOneLevel : OneSample {
     static constexpr bool kNormals = true;
     PackedTrilinear packed;
     shading::Params params;
     glm::vec3 light;
     explicit ShadeOneLevel(const FrameContext& f) : packed(packHolding(f, f.level, 1)), params(f.params), light(f.light) {}
-    EXSHADE_ALWAYS_INLINE float shadeOne(const LatticePoint& p, double, const SampleSite& site, glm::vec3& n0)
+    EXSHADE_ALWAYS_INLINE float shadeOne(const LatticePoint& p, double, const SampleSite& site, glm::vec3& n0, float*)
     {
         openvdb::Vec3s g;
         packed.levels<1>(p.cell, p.u, p.v, p.w, &g, site.brick, site.origin, site.offset);
