@@ -29,7 +29,13 @@ if(EXSHADE_FUZZ)
 endif()
 if(EXSHADE_SANITIZE)
   set(EXSHADE_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  add_compile_options(${EXSHADE_SAN_FLAGS} -g)
+  # -O1 and line tables only (after the build type's -O2 -g, so they win): half the compile time
+  # of -O2 -g under the sanitizers, and reports still name every file and line
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_compile_options(${EXSHADE_SAN_FLAGS} -O1 -gline-tables-only)
+  else()
+    add_compile_options(${EXSHADE_SAN_FLAGS} -O1 -g1)
+  endif()
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     # TBB's headers tag pointers on purpose (see the file): not instrumented
     add_compile_options(-fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/fuzz/sanitizer-ignorelist.txt)

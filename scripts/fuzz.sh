@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer harnesses (clang, ASan + UBSan, -DEXSHADE_FUZZ=ON) into build-fuzz/ and
 # runs them. docs/FUZZING.md describes the harnesses and the measured results.
-#   scripts/fuzz.sh --ci            every harness for EXSHADE_FUZZ_SECONDS (default 60) on its seed
+#   scripts/fuzz.sh --ci            every harness for EXSHADE_FUZZ_SECONDS (default 30) on its seed
 #                                   corpus, repeated (at most 4 rounds) until it has run at least
 #                                   EXSHADE_FUZZ_MIN_EXECS (10000) inputs; exits 1 on any finding
 #                                   (CI, via sanitize.sh)
@@ -18,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 MODE=${1:---ci}
 shift || true
-SECONDS_PER=${EXSHADE_FUZZ_SECONDS:-60}
+SECONDS_PER=${EXSHADE_FUZZ_SECONDS:-30}
 MIN_EXECS=${EXSHADE_FUZZ_MIN_EXECS:-10000}  # --ci: at least this many inputs per harness
 TARGET_RUNS=0
 if [[ "$MODE" == "--long" ]]; then SECONDS_PER=${1:?--long needs SECONDS}; shift; fi

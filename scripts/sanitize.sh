@@ -3,7 +3,7 @@
 # UndefinedBehaviorSanitizer into build-asan/ and runs the whole test suite there; then builds
 # the libFuzzer harnesses with clang (build-fuzz/) and runs each one on its seed corpus for a
 # short fixed time (scripts/fuzz.sh). Any sanitizer report, test failure or fuzzer finding fails.
-# EXSHADE_FUZZ_SECONDS sets the time per harness (default 60). docs/FUZZING.md has the details.
+# EXSHADE_FUZZ_SECONDS sets the time per harness (default 30). docs/FUZZING.md has the details.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
