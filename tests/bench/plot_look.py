@@ -2,9 +2,9 @@
 """Charts the look benchmark (bench_look's CSV). For every exaggerated setting, its worst case over
 every view of the real volumes: the form correlation with lit's (x) against detail over lit's (y),
 coloured by the worst black fraction, ringed where white exceeds lit's by more than 0.1; the target
-region and the default marked, toon shading for comparison. Writes a Markdown summary: the settings
-that meet every target on every view, and per volume and view lit, toon, the default and the
-earlier default. The label volume (itk-labels) is held to the shading bounds only (black, white).
+region and the default marked, toon shading for comparison. Writes a Markdown summary: every
+setting's worst case and its misses counted, the misses of the default and of the alternatives
+docs/LOOK.md names, and per volume the default and the earlier default. The label volume (itk-labels) is held to the shading bounds only (black, white).
 Usage: plot_look.py LOOK.csv OUT.png OUT-SUMMARY (scripts/look.sh: docs/look/SUMMARY.md)"""
 import csv
 import sys
@@ -102,41 +102,74 @@ ax.legend(loc="upper left", fontsize=8)
 fig.tight_layout()
 fig.savefig(sys.argv[2], dpi=110)
 
-ok = sorted([p for p in ex if not p["miss"]], key=lambda p: -p["detail"])
+# The summary: every setting's worst case and how many targets it misses; the default's misses in
+# full and the named alternatives' by target; the default and the earlier default per volume; the
+# two samplings of the Colin27 brain view by view.
+ALTERNATIVES = [  # the settings docs/LOOK.md compares the default with
+    "a=6 ab=1 kb=1 g=2 amb=0 constant raw-light soft", "a=6 ab=1 kb=1 g=2.5 amb=0 constant raw-light soft",
+    "a=6 ab=1 kb=1 g=2 amb=0 sigma raw-light soft", "a=6 ab=1 kb=1 g=2 amb=0 inv-sigma raw-light soft",
+    "a=6 ab=1 kb=1 g=2 amb=0 constant unit-light soft", "a=10 ab=1 kb=1 g=1 amb=0 constant raw-light clamp",
+    "a=10 ab=1 kb=1 g=3 amb=0 constant raw-light normalize", "a=10 ab=1 kb=1 g=1 amb=0 constant raw-light normalize",
+    EARLIER]
+ok = [p for p in ex if not p["miss"]]
 out = ["Made by `scripts/look.sh` (bench_look, then plot_look.py) from [look.csv](look.csv).\n"]
 out.append("Targets on every view: black (s < 0.05) <= %.2f, white (s > 0.95) <= lit's + %.2f; and but for the label "
            "volume: form correlation >= %.2f (sphere %.2f), detail >= %.1fx lit's, grain <= %.1f of its own detail (or lit's own ratio where that is higher), "
-           "spread >= %.1fx lit's; ch2better's detail and form within %d%% of ch2bet's. %d views of %d volumes.\n"
-           % (BLACK, WHITE, FORM, FORM_SPHERE, DETAIL, GRAIN, SPREAD, RESOLUTION * 100, len(views), len({v[0] for v in views})))
-out.append("## Settings that meet every target on every view (%d of %d), by worst-case detail\n" % (len(ok), len(ex)))
-out.append("| setting | form (worst) | detail / lit | grain / detail | spread / lit | black | dark (s < 0.15) | white - lit's |")
-out.append("|---|---|---|---|---|---|---|---|")
-def line(p, name):
-    return "| %s | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %+.3f |" % (
-        name, p["form"], p["detail"], p["grain"], p["spread"], p["black"], p["dark"], p["white"])
-for p in ok:
-    out.append(line(p, p["setting"] + (" (**default**)" if p["setting"] == default else "")))
-out.append("\n## Every setting's worst case, and what it misses\n")
-out.append("| setting | form (worst) | detail / lit | grain / detail | spread / lit | black | dark | white - lit's | views missed |")
+           "spread >= %.1fx lit's; ch2better's detail and form within %d%% of ch2bet's. %d views of %d volumes. "
+           "%d of %d exaggerated settings meet every target on every view.\n"
+           % (BLACK, WHITE, FORM, FORM_SPHERE, DETAIL, GRAIN, SPREAD, RESOLUTION * 100, len(views), len({v[0] for v in views}),
+              len(ok), len(ex)))
+out.append("## Every setting's worst case over the views\n")
+out.append("| setting | form | detail / lit | grain / detail | spread / lit | black | dark | white - lit's | misses |")
 out.append("|---|---|---|---|---|---|---|---|---|")
-for p in sorted(pts, key=lambda p: (p["model"] != "exaggerated", len(p["miss"]))):
-    name = ("toon " if p["model"] == "toon" else "") + p["setting"] + (" (**default**)" if p["setting"] == default else "")
-    out.append(line(p, name)[:-1] + "| %d%s |" % (len(p["miss"]), (": " + "; ".join(p["miss"][:3]) + (" ..." if len(p["miss"]) > 3 else "")) if p["miss"] else ""))
-out.append("\n## Per view: lit, toon, the default and the earlier default\n")
-out.append("| volume | view | model | black | dark | white | form | detail / lit | grain / detail | spread / lit |")
+def line(p, name):
+    return "| %s | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %+.3f | %d |" % (
+        name, p["form"], p["detail"], p["grain"], p["spread"], p["black"], p["dark"], p["white"], len(p["miss"]))
+for p in sorted(pts, key=lambda p: (p["model"] != "exaggerated", len(p["miss"]), p["setting"])):
+    name = ("toon " if p["model"] == "toon" else "") + p["setting"]
+    name = "**%s** (default)" % name if p["setting"] == default else name + (" (earlier default)" if p["setting"] == EARLIER else "")
+    out.append(line(p, name))
+out.append("\n## What the default and the alternatives miss\n")
+out.append("- **default**: " + ("; ".join(d["miss"]) if d["miss"] else "nothing"))
+for name in ALTERNATIVES:
+    p = next((p for p in ex if p["setting"] == name), None)
+    if p is None:
+        continue
+    groups = defaultdict(list)  # target -> the misses' texts
+    for m in p["miss"]:
+        groups[m.split()[2] if not m.endswith("of ch2bet's") else "resolution"].append(m)
+    out.append("- %s: %d; %s" % (name, len(p["miss"]), "; ".join(
+        "%s on %d (%s)" % (k, len(v), v[0].replace(" %s " % k, " ", 1)) for k, v in sorted(groups.items())) or "nothing"))
+def span(rs, k, fmt):
+    lo, hi = min(f(r, k) for r in rs), max(f(r, k) for r in rs)
+    return fmt % lo if fmt % lo == fmt % hi else (fmt + " to " + fmt) % (lo, hi)
+out.append("\n## The default and the earlier default per volume (range over the views)\n")
+out.append("| volume | setting | views | black (lit's) | dark | white - lit's | form | detail / lit | grain / detail | spread / lit |")
 out.append("|---|---|---|---|---|---|---|---|---|---|")
-for v in views:
-    for key, name in [(("lit", ""), "lit"), (("toon", "a=4"), "toon a=4"), (("exaggerated", default), "**default**"),
-                      (("exaggerated", EARLIER), "earlier default")]:
-        r = by.get(key, {}).get(v)
-        if not r:
+for vol in sorted({v[0] for v in views}, key=lambda v: [v0 for v0, _ in views].index(v)):
+    vs = [v for v in views if v[0] == vol]
+    for setting, name in [(default, "default"), (EARLIER, "earlier")]:
+        rs = [by[("exaggerated", setting)][v] for v in vs if v in by[("exaggerated", setting)]]
+        if not rs:
             continue
-        out.append("| %s | %s | %s | %.3f | %.3f | %.3f | %.2f | %.2f | %.2f | %.2f |" % (
-            v[0], v[1], name, f(r, "black"), f(r, "dark"), f(r, "white"), f(r, "form_corr"), f(r, "detail_vs_lit"),
-            f(r, "grain_vs_detail"), f(r, "spread_vs_lit")))
+        lit = [by[("lit", "")][v] for v in vs]
+        out.append("| %s | %s | %d | %s (%s) | %s | %s | %s | %s | %s | %s |" % (
+            vol, name, len(rs), span(rs, "black", "%.3f"), span(lit, "black", "%.3f"), span(rs, "dark", "%.3f"),
+            span(rs, "white_vs_lit", "%+.3f"), span(rs, "form_corr", "%.2f"), span(rs, "detail_vs_lit", "%.2f"),
+            span(rs, "grain_vs_detail", "%.2f"), span(rs, "spread_vs_lit", "%.2f")))
+pairs = [v[1] for v in views if v[0] == "ch2bet" and ("ch2better", v[1]) in by[("lit", "")]]
+if pairs:
+    out.append("\n## The brain at 1 mm (ch2bet) and 0.5 mm (ch2better), the default against lit\n")
+    out.append("| view | detail 1 mm (lit) | detail 0.5 mm (lit) | form 1 mm | form 0.5 mm |")
+    out.append("|---|---|---|---|---|")
+    for view in pairs:
+        a, b = by[("exaggerated", default)][("ch2bet", view)], by[("exaggerated", default)][("ch2better", view)]
+        la, lb = by[("lit", "")][("ch2bet", view)], by[("lit", "")][("ch2better", view)]
+        out.append("| %s | %.3f (%.3f) | %.3f (%.3f) | %.2f | %.2f |" % (
+            view, f(a, "detail"), f(la, "detail"), f(b, "detail"), f(lb, "detail"), f(a, "form_corr"), f(b, "form_corr")))
 out.append("\nThe default, worst case over the views: form %.2f, detail %.2fx lit, grain %.2f, spread %.2fx lit, black %.3f, "
            "dark %.3f, white %+.3f of lit's; %d targets missed.\n" % (d["form"], d["detail"], d["grain"], d["spread"], d["black"],
                                                               d["dark"], d["white"], len(d["miss"])))
 open(sys.argv[3], "w").write("\n".join(out) + "\n")
-print("\n".join(out[:len(ok) + 8]))
+print("\n".join(out[:8]))
 print("default misses:", d["miss"])
