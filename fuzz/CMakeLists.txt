@@ -15,9 +15,9 @@ exshade_fuzzer(fuzz_nrrd_detached exshade_io)
 exshade_fuzzer(fuzz_raw exshade_io)
 exshade_fuzzer(fuzz_tf_json exshade_render)
 exshade_fuzzer(fuzz_colormap_json exshade_render)
-exshade_fuzzer(fuzz_options_prep exshade_stack)
-exshade_fuzzer(fuzz_options_render exshade_render)
-exshade_fuzzer(fuzz_options_inspect exshade_render nlohmann_json::nlohmann_json)
+exshade_fuzzer(fuzz_options_prep exshade_prep_tool)
+exshade_fuzzer(fuzz_options_render exshade_render_tool)
+exshade_fuzzer(fuzz_options_inspect exshade_inspect_tool)
 
 # A tool that writes the seed corpora from exshade's own writers (scripts/fuzz.sh --seeds).
 add_executable(make_fuzz_seeds make_seeds.cpp)

@@ -1,10 +1,8 @@
-// Harness: exshade-render's option parser and validation (parse() in tools/exshade-render/main.cpp,
-// compiled into this harness with its main() renamed). The input is the argument list, split at
-// NUL bytes; argv[0] is the tool's name. Only parsing runs: no file is read or written.
+// Harness: exshade-render's option parser and validation (parse() of the library exshade_render_tool,
+// tools/exshade-render/render_tool.h). The input is the argument list, split at NUL bytes; argv[0] is the
+// tool's name. Only parsing runs: no file is read or written.
 #include "fuzz_common.h"
-#define main exshade_render_main
-#include "tools/exshade-render/main.cpp"
-#undef main
+#include "tools/exshade-render/render_tool.h"
 #include <string>
 #include <vector>
 
@@ -22,6 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(&a[0]);
     argv.push_back(nullptr);
-    exshade::fuzz::expectOnlyExshadeErrors([&] { (void)parse(int(args.size()), argv.data()); });
+    namespace tool = exshade::tools::render;
+    exshade::fuzz::expectOnlyExshadeErrors([&] { (void)tool::parse(int(args.size()), argv.data()); });
     return 0;
 }

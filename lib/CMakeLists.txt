@@ -14,10 +14,11 @@ exshade_library(io SOURCES io/volume.cpp io/formats.cpp io/frame.cpp io/vdb_file
                 DEPS exshade_common OpenVDB::openvdb TBB::tbb exshade_nifti exshade_teem)
 exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_io)
-exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepare.cpp stack/inspect.cpp
+exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepare.cpp stack/inspect.cpp stack/load.cpp
                 DEPS exshade_classify exshade_gradient)
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
-exshade_library(image SOURCES image/image_io.cpp image/look.cpp DEPS exshade_io OpenEXR::OpenEXR PNG::PNG)
+exshade_library(image SOURCES image/image_io.cpp image/look.cpp image/frame_attributes.cpp
+                DEPS exshade_io OpenEXR::OpenEXR PNG::PNG)
 # render/: scene/ (built once per scene), march/ (a ray's lattice and walks), shade/ (one shader a
 # model), integrate/ (the compositing loop; each model's marchers in their own translation unit)
 exshade_library(render SOURCES render/camera.cpp render/renderer.cpp

@@ -3,7 +3,7 @@
 # into a stack and rendered with exaggerated shading (and lit, for comparison) into out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh
+bash scripts/build.sh exshade-prep exshade-render # the tools it runs (and their launchers)
 mkdir -p out
 INPUT=${1:-/usr/share/mricron/templates/ch2bet.nii.gz}
 build/bin/exshade-prep "$INPUT" -o out/ch2bet.vdb --verbose

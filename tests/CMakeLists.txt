@@ -28,10 +28,10 @@ exshade_test(test_render_cli exshade_render)
 add_dependencies(test_render_cli exshade-prep exshade-render exshade-scenes)
 exshade_test(test_inspect_cli exshade_render nlohmann_json::nlohmann_json OpenImageIO::OpenImageIO)
 add_dependencies(test_inspect_cli exshade-prep exshade-inspect exshade-scenes)
-# Each tool's option table (the tools' sources compiled in, main() renamed): --help and the parser agree.
+# Each tool's option table (its library, exshade_<tool>_tool): --help and the parser agree.
 add_executable(test_options options/prep.cpp options/render.cpp options/inspect.cpp options/scenes.cpp)
-target_include_directories(test_options PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(test_options PRIVATE exshade_testing exshade_render nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(test_options PRIVATE exshade_testing exshade_prep_tool exshade_render_tool exshade_inspect_tool
+                                           exshade_scenes_tool GTest::gtest_main)
 gtest_discover_tests(test_options DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_dependencies(test_options exshade-prep exshade-render exshade-inspect exshade-scenes)
 exshade_test(test_vdb_check)
@@ -69,8 +69,8 @@ add_test(NAME Docs.EveryNamedDocumentIsInTheRepository COMMAND bash ${PROJECT_SO
 set(EXSHADE_FUZZ_HARNESSES
   "fuzz_vdb:exshade_stack" "fuzz_nifti:exshade_io" "fuzz_nifti_gz:exshade_io" "fuzz_nrrd:exshade_io"
   "fuzz_nrrd_detached:exshade_io" "fuzz_raw:exshade_io" "fuzz_tf_json:exshade_render"
-  "fuzz_colormap_json:exshade_render" "fuzz_options_prep:exshade_stack"
-  "fuzz_options_render:exshade_render" "fuzz_options_inspect:exshade_render")
+  "fuzz_colormap_json:exshade_render" "fuzz_options_prep:exshade_prep_tool"
+  "fuzz_options_render:exshade_render_tool" "fuzz_options_inspect:exshade_inspect_tool")
 foreach(entry ${EXSHADE_FUZZ_HARNESSES})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 h)

@@ -7,7 +7,9 @@
 #include "support/testing.h"
 #include <gtest/gtest.h>
 #include <nifti1_io.h>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 
@@ -77,6 +79,35 @@ TEST(RenderCli, TurntableWritesNumberedFrames)
     std::string log;
     ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + dir() + "/tt.exr --res 16,16 --turntable 3", &log), 0) << log;
     for (const char* f : {"/tt_0000.exr", "/tt_0001.exr", "/tt_0002.exr"}) EXPECT_TRUE(tst::exists(dir() + f)) << f;
+}
+
+TEST(RenderCli, TurntableFramesAreTheSingleRendersAtTheirAzimuths)
+{
+    // frame f of N is the picture at --azimuth + 360 f / N; the frames take turns in two images,
+    // each rendered while the other is written, and still equal one render each, bit for bit
+    for (const std::string mode : {"", " --depth --normals --layers"}) {
+        const std::string base = dir() + "/ttsame";
+        const std::string common = " --res 24,20 --float --quiet" + mode;
+        std::string log;
+        const std::string turntable = " -o " + base + ".exr --turntable 3 --azimuth 10";
+        ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + turntable + common, &log), 0) << log;
+        for (int f = 0; f < 3; ++f) {
+            const std::string one = dir() + "/ttsame-one.exr";
+            const int azimuth = 10 + 360 * f / 3;
+            ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + stackFile() + " -o " + one + " --azimuth " +
+                                   std::to_string(azimuth) + common, &log), 0) << log;
+            char frame[32];
+            std::snprintf(frame, sizeof frame, "_%04d.exr", f);
+            const auto a = image::readExr(base + frame), b = image::readExr(one);
+            EXPECT_EQ(a.pixelType, "float") << frame << mode;
+            ASSERT_EQ(a.pixels.size(), b.pixels.size()) << frame << mode;
+            EXPECT_EQ(a.channels, b.channels) << frame << mode;
+            EXPECT_EQ(a.pixels, b.pixels) << frame << mode;
+            EXPECT_GT(*std::max_element(a.pixels.begin(), a.pixels.end()), 0.0f) << "something was rendered" << frame;
+            for (const char* key : {"azimuth", "eye", "lookat", "up"})
+                EXPECT_EQ(a.attributes.at(key), b.attributes.at(key)) << key << frame;
+        }
+    }
 }
 
 TEST(RenderCli, AStackWithAMissingLevelFails)

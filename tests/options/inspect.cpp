@@ -1,11 +1,12 @@
-// exshade-inspect's option table (tools/exshade-inspect/main.cpp, compiled in with its main()
-// renamed, as the fuzz harness does): help and parser agree, and the parser's edge cases.
-#define main exshade_inspect_main
-#include "tools/exshade-inspect/main.cpp"
-#undef main
+// exshade-inspect's option table (tools/exshade-inspect/inspect_tool.h, the library exshade_inspect_tool):
+// help and parser agree, and the parser's edge cases.
+#include "tools/exshade-inspect/inspect_tool.h"
 #include "support/options.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
+
+using namespace exshade;
+using namespace exshade::tools::inspect;
 
 namespace {
 

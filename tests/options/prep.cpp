@@ -1,11 +1,12 @@
-// exshade-prep's option table (tools/exshade-prep/main.cpp, compiled in with its main() renamed,
-// as the fuzz harness does): help and parser agree, and the parser's edge cases.
-#define main exshade_prep_main
-#include "tools/exshade-prep/main.cpp"
-#undef main
+// exshade-prep's option table (tools/exshade-prep/prep_tool.h, the library exshade_prep_tool):
+// help and parser agree, and the parser's edge cases.
+#include "tools/exshade-prep/prep_tool.h"
 #include "support/options.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
+
+using namespace exshade;
+using namespace exshade::tools::prep;
 
 namespace {
 

@@ -1,11 +1,12 @@
-// exshade-render's option table (tools/exshade-render/main.cpp, compiled in with its main()
-// renamed, as the fuzz harness does): help and parser agree, and the parser's edge cases.
-#define main exshade_render_main
-#include "tools/exshade-render/main.cpp"
-#undef main
+// exshade-render's option table (tools/exshade-render/render_tool.h, the library exshade_render_tool):
+// help and parser agree, and the parser's edge cases.
+#include "tools/exshade-render/render_tool.h"
 #include "support/options.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
+
+using namespace exshade;
+using namespace exshade::tools::render;
 
 namespace {
 

@@ -1,11 +1,12 @@
-// exshade-scenes' option table (grids/make_scenes.cpp, compiled in with its main() renamed): help
-// and parser agree.
-#define main exshade_scenes_main
-#include "grids/make_scenes.cpp"
-#undef main
+// exshade-scenes's option table (grids/scenes_tool.h, the library exshade_scenes_tool):
+// help and parser agree.
+#include "grids/scenes_tool.h"
 #include "support/options.h"
 #include "support/testing.h"
 #include <gtest/gtest.h>
+
+using namespace exshade;
+using namespace exshade::tools::scenes;
 
 TEST(ScenesOptions, HelpListsEveryOptionTheParserTakesAndNothingElse)
 {

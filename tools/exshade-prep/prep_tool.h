@@ -1,0 +1,38 @@
+// exshade/tools/exshade-prep/prep_tool.h — exshade-prep as a library: its option table, the parsed
+// command line, parse() and the run of the tool.
+// Contract: commandLine() is the one option table (it parses and prints --help); parse() checks
+// every option and the cross-option rules before any file is read, and throws nothing but exshade
+// errors (UsageError for bad usage). run() does what the tool does: prints the help when it was
+// asked for and returns 0, else imports, prepares and writes the stack, prints its summary (unless
+// --quiet) and ends the process through exitDone() (lib/common/tool.h) once the stack is written;
+// it throws what the library throws. The tool's main() is run() under runTool, which maps those
+// errors to the exit status.
+#pragma once
+#include "common/cli.h"
+#include "stack/prepare.h"
+#include <string>
+
+namespace exshade::tools::prep {
+
+/// The command line, parsed: the library's options as the options set them.
+struct Cli {
+    std::string input, output;
+    stack::PrepOptions prep;
+    bool verbose = false, quiet = false;
+    std::string help; ///< the --help text, when it was asked for
+    std::string commandLine;
+};
+
+/// The option table: each option once, with its section, help and default (the default-
+/// constructed options'); it parses the command line into `c` and prints --help.
+cli::CommandLine commandLine(Cli& c);
+/// The command line (argv[0] the tool), parsed and checked; `help` is set instead when -h/--help
+/// was given.
+Cli parse(int argc, char** argv);
+
+/// The tool on a parsed command line (see the contract above).
+int run(const Cli& cli);
+/// run(parse(argc, argv)).
+int run(int argc, char** argv);
+
+} // namespace exshade::tools::prep

@@ -1,0 +1,54 @@
+// exshade/tools/exshade-render/render_tool.h — exshade-render as a library: its option table, the
+// parsed command line, parse() and the run of the tool.
+// Contract: commandLine() is the one option table (it parses and prints --help); parse() checks
+// every option and the cross-option rules before any file is read, and throws nothing but exshade
+// errors (UsageError for bad usage). run() does what the tool does: prints the help when it was
+// asked for and returns 0, else loads, renders and writes every frame and ends the process through
+// exitDone() (lib/common/tool.h) once every output is written; it throws what the library throws.
+// The tool's main() is run() under runTool, which maps those errors to the exit status.
+#pragma once
+#include "common/cli.h"
+#include "image/image_io.h"
+#include "render/renderer.h"
+#include "shading/shading.h"
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace exshade::tools::render {
+
+/// The command line, parsed: the library's option structs as the options set them.
+struct Cli {
+    std::string input, output, preview, tf = "auto", grid;
+    exshade::render::CameraOptions camera;
+    exshade::render::RenderOptions render;
+    shading::WeightScheme weightScheme = shading::kDefaultWeightScheme;
+    std::optional<std::vector<double>> weights;
+    std::optional<int> levels;
+    // middle grey: exaggerated shading lights a shape's rims fully, and over white they would
+    // vanish (the shape would look smaller than its lit picture); black would hide dark shading
+    std::array<float, 3> background{0.18f, 0.18f, 0.18f};
+    image::ExrOptions exr;
+    int threads = 0, turntable = 0, repeat = 1;
+    std::optional<double> focusRadius;
+    bool verbose = false, quiet = false, elevationGiven = false;
+    std::string help; ///< the --help text, when it was asked for
+    std::string commandLine;
+};
+
+/// The option table: each option once, with its section, help and default (the default-
+/// constructed options'); it parses the command line into `c` and prints --help.
+cli::CommandLine commandLine(Cli& c);
+/// The command line (argv[0] the tool), parsed and checked; `help` is set instead when -h/--help
+/// was given.
+Cli parse(int argc, char** argv);
+/// OUT.exr's name for turntable frame `i`: OUT_0000.exr, ...
+std::string frameName(const std::string& path, int i);
+
+/// The tool on a parsed command line (see the contract above).
+int run(const Cli& cli);
+/// run(parse(argc, argv)).
+int run(int argc, char** argv);
+
+} // namespace exshade::tools::render
