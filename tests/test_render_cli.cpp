@@ -420,7 +420,6 @@ TEST(RenderCli, RepeatedRendersWriteTheSameImageAndReportBothTimes)
     // --repeat renders one frame N times in one process (a renderer's later frames, as VTK's are
     // timed): the image written is the one a single render writes, and --verbose reports the
     // first render apart from the median of the others
-    // (pre-shading too: each render is a frame of its own, with its own stamp for the voxel shades)
     for (const std::string mode : {"", " --depth --normals"}) {
         const std::string one = dir() + "/rep1.exr", five = dir() + "/rep5.exr";
         std::string log;

@@ -58,7 +58,7 @@ TEST(Shading, SoftDetailNeverLeavesTheRangeAndIsTheClampedSumWhereThatDoesNotCli
     // the default combination: at any terms, gains and weights the shade lies in [ambient, 1]
     // before any clamp; small detail is added as the clamped sum adds it (slope 1); a base shade
     // at white still shows dark detail, at the ambient floor light detail; and the detail's part
-    // is linear in the falloff (pre-shading's and the point of interest's contract)
+    // is linear in the falloff (the point of interest's contract)
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     int darkOnWhite = 0, lightOnBlack = 0, small = 0;

@@ -112,21 +112,24 @@ ALTERNATIVES = [  # the settings docs/LOOK.md compares the default with
     "a=10 ab=1 kb=1 g=3 amb=0 constant raw-light normalize", "a=10 ab=1 kb=1 g=1 amb=0 constant raw-light normalize",
     EARLIER]
 ok = [p for p in ex if not p["miss"]]
+# the names less what nearly every setting shares
+short = lambda setting: " ".join(setting.replace(" amb=0 ", " ").replace(" ab=1", "").replace(" kb=1", "").replace(" raw-light", "").split())
 out = ["Made by `scripts/look.sh` (bench_look, then plot_look.py) from [look.csv](look.csv).\n"]
 out.append("Targets on every view: black (s < 0.05) <= %.2f, white (s > 0.95) <= lit's + %.2f; and but for the label "
            "volume: form correlation >= %.2f (sphere %.2f), detail >= %.1fx lit's, grain <= %.1f of its own detail (or lit's own ratio where that is higher), "
            "spread >= %.1fx lit's; ch2better's detail and form within %d%% of ch2bet's. %d views of %d volumes. "
-           "%d of %d exaggerated settings meet every target on every view.\n"
+           "%d of %d exaggerated settings meet every target on every view. Names as in look.csv, less "
+           "what nearly all share: ab=1 kb=1 amb=0 raw-light.\n"
            % (BLACK, WHITE, FORM, FORM_SPHERE, DETAIL, GRAIN, SPREAD, RESOLUTION * 100, len(views), len({v[0] for v in views}),
               len(ok), len(ex)))
 out.append("## Every setting's worst case over the views\n")
-out.append("| setting | form | detail / lit | grain / detail | spread / lit | black | dark | white - lit's | misses |")
-out.append("|---|---|---|---|---|---|---|---|---|")
+out.append("| setting | form | detail / lit | grain / detail | black | white - lit's | misses |")
+out.append("|---|---|---|---|---|---|---|")
 def line(p, name):
-    return "| %s | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %+.3f | %d |" % (
-        name, p["form"], p["detail"], p["grain"], p["spread"], p["black"], p["dark"], p["white"], len(p["miss"]))
+    return "| %s | %.2f | %.2f | %.2f | %.3f | %+.3f | %d |" % (
+        name, p["form"], p["detail"], p["grain"], p["black"], p["white"], len(p["miss"]))
 for p in sorted(pts, key=lambda p: (p["model"] != "exaggerated", len(p["miss"]), p["setting"])):
-    name = ("toon " if p["model"] == "toon" else "") + p["setting"]
+    name = ("toon " if p["model"] == "toon" else "") + short(p["setting"])
     name = "**%s** (default)" % name if p["setting"] == default else name + (" (earlier default)" if p["setting"] == EARLIER else "")
     out.append(line(p, name))
 out.append("\n## What the default and the alternatives miss\n")
@@ -138,14 +141,14 @@ for name in ALTERNATIVES:
     groups = defaultdict(list)  # target -> the misses' texts
     for m in p["miss"]:
         groups[m.split()[2] if not m.endswith("of ch2bet's") else "resolution"].append(m)
-    out.append("- %s: %d; %s" % (name, len(p["miss"]), "; ".join(
+    out.append("- %s: %d; %s" % (short(name), len(p["miss"]), "; ".join(
         "%s on %d (%s)" % (k, len(v), v[0].replace(" %s " % k, " ", 1)) for k, v in sorted(groups.items())) or "nothing"))
 def span(rs, k, fmt):
     lo, hi = min(f(r, k) for r in rs), max(f(r, k) for r in rs)
     return fmt % lo if fmt % lo == fmt % hi else (fmt + " to " + fmt) % (lo, hi)
 out.append("\n## The default and the earlier default per volume (range over the views)\n")
-out.append("| volume | setting | views | black (lit's) | dark | white - lit's | form | detail / lit | grain / detail | spread / lit |")
-out.append("|---|---|---|---|---|---|---|---|---|---|")
+out.append("| volume | setting | views | black (lit's) | white - lit's | form | detail / lit | grain / detail |")
+out.append("|---|---|---|---|---|---|---|---|")
 for vol in sorted({v[0] for v in views}, key=lambda v: [v0 for v0, _ in views].index(v)):
     vs = [v for v in views if v[0] == vol]
     for setting, name in [(default, "default"), (EARLIER, "earlier")]:
@@ -153,10 +156,9 @@ for vol in sorted({v[0] for v in views}, key=lambda v: [v0 for v0, _ in views].i
         if not rs:
             continue
         lit = [by[("lit", "")][v] for v in vs]
-        out.append("| %s | %s | %d | %s (%s) | %s | %s | %s | %s | %s | %s |" % (
-            vol, name, len(rs), span(rs, "black", "%.3f"), span(lit, "black", "%.3f"), span(rs, "dark", "%.3f"),
-            span(rs, "white_vs_lit", "%+.3f"), span(rs, "form_corr", "%.2f"), span(rs, "detail_vs_lit", "%.2f"),
-            span(rs, "grain_vs_detail", "%.2f"), span(rs, "spread_vs_lit", "%.2f")))
+        out.append("| %s | %s | %d | %s (%s) | %s | %s | %s | %s |" % (
+            vol, name, len(rs), span(rs, "black", "%.3f"), span(lit, "black", "%.3f"), span(rs, "white_vs_lit", "%+.3f"),
+            span(rs, "form_corr", "%.2f"), span(rs, "detail_vs_lit", "%.2f"), span(rs, "grain_vs_detail", "%.2f")))
 pairs = [v[1] for v in views if v[0] == "ch2bet" and ("ch2better", v[1]) in by[("lit", "")]]
 if pairs:
     out.append("\n## The brain at 1 mm (ch2bet) and 0.5 mm (ch2better), the default against lit\n")
