@@ -19,12 +19,19 @@ exshade_library(stack SOURCES stack/smooth.cpp stack/stack_file.cpp stack/prepar
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
 exshade_library(image SOURCES image/image_io.cpp image/look.cpp image/frame_attributes.cpp
                 DEPS exshade_io OpenEXR::OpenEXR PNG::PNG)
+# the exaggerated marchers, a pair of level counts a generated translation unit
+set(EXSHADE_EXAGGERATED_MARCHERS)
+foreach(pair "1;2" "3;4" "5;6" "7;8")
+  list(GET pair 0 EXSHADE_LEVELS_A)
+  list(GET pair 1 EXSHADE_LEVELS_B)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/render/integrate/march_exaggerated_${EXSHADE_LEVELS_A}${EXSHADE_LEVELS_B}.cpp)
+  configure_file(render/integrate/march_exaggerated.cpp.in ${out} @ONLY)
+  list(APPEND EXSHADE_EXAGGERATED_MARCHERS ${out})
+endforeach()
 # render/: scene/ (built once per scene), march/ (a ray's lattice and walks), shade/ (one shader a
 # model), integrate/ (the compositing loop; each model's marchers in their own translation unit)
 exshade_library(render SOURCES render/camera.cpp render/renderer.cpp
                                render/scene/transfer_function.cpp render/scene/occupancy.cpp render/scene/density_bricks.cpp
                                render/scene/leaf_map.cpp render/scene/normal_pack.cpp render/scene/scene.cpp
-                               render/integrate/march_one_level.cpp render/integrate/march_exaggerated_12.cpp
-                               render/integrate/march_exaggerated_34.cpp render/integrate/march_exaggerated_56.cpp
-                               render/integrate/march_exaggerated_78.cpp
+                               render/integrate/march_one_level.cpp ${EXSHADE_EXAGGERATED_MARCHERS}
                 DEPS exshade_shading exshade_stack exshade_image nlohmann_json::nlohmann_json)

@@ -52,6 +52,6 @@ void marchModel(const FrameJob& job, FrameStats& stats, Progress& bar)
 void marchNone(const FrameJob& job, FrameStats& stats, Progress& bar);                 // march_one_level.cpp
 void marchLit(const FrameJob& job, FrameStats& stats, Progress& bar);                  // march_one_level.cpp
 void marchToon(const FrameJob& job, FrameStats& stats, Progress& bar);                 // march_one_level.cpp
-template<int L> void marchExaggerated(const FrameJob& job, FrameStats& stats, Progress& bar); // march_exaggerated_*.cpp
+template<int L> void marchExaggerated(const FrameJob& job, FrameStats& stats, Progress& bar); // march_exaggerated.cpp.in
 
 } // namespace exshade::render::detail
