@@ -314,6 +314,27 @@ TEST(Exr, AnIndependentReaderSeesTheSamePixelsAndPreview)
     }
 }
 
+TEST(Png, TheEightBitCodeIsTheRoundedSrgbOfTheValue)
+{
+    // linearToSrgb8 finds a code among its thresholds instead of computing a pow: it must give
+    // lround(linearToSrgb(x) * 255) for every float. Checked on every float within 2048 ulps of
+    // each code's boundary (where a threshold could be off), on a stride over [0, 1.5], and at
+    // the edges (every float in [0, 1] was checked once by an exhaustive run)
+    const auto code = [](float x) { return int(std::lround(image::linearToSrgb(x) * 255.0f)); };
+    int checked = 0;
+    for (int k = 1; k <= 255; ++k) {
+        const double sv = (k - 0.5) / 255.0;
+        const float edge = float(sv <= 0.04045 ? sv / 12.92 : std::pow((sv + 0.055) / 1.055, 2.4));
+        float x = edge;
+        for (int i = 0; i < 2048; ++i) x = std::nextafter(x, 0.0f);
+        for (int i = 0; i < 4096; ++i, x = std::nextafter(x, 2.0f), ++checked)
+            ASSERT_EQ(int(image::linearToSrgb8(x)), code(x)) << "x = " << x << " near code " << k;
+    }
+    for (float x = 0.0f; x < 1.5f; x += 1.0f / 65521.0f, ++checked) ASSERT_EQ(int(image::linearToSrgb8(x)), code(x)) << x;
+    for (float x : {-1.0f, -0.0f, 0.0f, 1.0f, 2.0f, 1e30f, INFINITY, -INFINITY}) EXPECT_EQ(int(image::linearToSrgb8(x)), code(x)) << x;
+    EXPECT_GT(checked, 1000000);
+}
+
 TEST(TransferFunction, PiecewiseLinearAndSkippingTableAgree)
 {
     const render::TransferFunction tf({{10, 0, 0, 0, 0}, {20, 1, 1, 1, 0.5f}, {30, 1, 1, 1, 0}, {40, 1, 0, 0, 0}}, "band");

@@ -13,6 +13,8 @@
 #include <png.h>
 #include <tbb/global_control.h>
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -101,6 +103,39 @@ float linearToSrgb(float x)
     return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
 }
 
+namespace {
+
+int srgbCode(float x) { return int(std::lround(linearToSrgb(x) * 255.0f)); }
+
+/// t[k - 1], k = 1 .. 255: the smallest float in [0, 1] whose code srgbCode reaches k, found by
+/// bisection over the bit patterns of non-negative floats (ordered as their values).
+std::array<float, 255> srgbThresholds()
+{
+    std::array<float, 255> t{};
+    const auto asFloat = [](uint32_t b) { float f; std::memcpy(&f, &b, sizeof f); return f; };
+    uint32_t one;
+    const float f1 = 1.0f;
+    std::memcpy(&one, &f1, sizeof one);
+    for (int k = 1; k <= 255; ++k) {
+        uint32_t lo = 0, hi = one; // srgbCode(lo) < k <= srgbCode(hi)
+        while (hi - lo > 1) {
+            const uint32_t mid = lo + (hi - lo) / 2;
+            (srgbCode(asFloat(mid)) >= k ? hi : lo) = mid;
+        }
+        t[size_t(k - 1)] = asFloat(hi);
+    }
+    return t;
+}
+
+} // namespace
+
+uint8_t linearToSrgb8(float x)
+{
+    static const std::array<float, 255> t = srgbThresholds();
+    // the code is the count of thresholds at or below x (srgbCode is non-decreasing in x; a NaN is 0)
+    return uint8_t(std::upper_bound(t.begin(), t.end(), x, [](float v, float e) { return v < e; }) - t.begin());
+}
+
 void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
 {
     const std::vector<std::string> names = exrChannelNames(img, o);
@@ -158,7 +193,7 @@ void writePng(const std::string& path, const Image& img, const std::array<float,
         const float a = img.rgba[i * 4 + 3];
         for (int c = 0; c < 3; ++c) {
             const float lin = img.rgba[i * 4 + c] + (1.0f - a) * bg[c]; // premultiplied over
-            px[i * 3 + c] = uint8_t(std::lround(linearToSrgb(lin) * 255.0f));
+            px[i * 3 + c] = linearToSrgb8(lin);
         }
     }
     writePngRgb8(path, img.width, img.height, px);

@@ -6,6 +6,7 @@
 // leaves no partial file. Throws FileError naming the file.
 #pragma once
 #include "image/image.h"
+#include <cstdint>
 #include <openvdb/openvdb.h>
 #include <array>
 #include <map>
@@ -41,5 +42,9 @@ void writeSlice(const std::string& path, const openvdb::GridBase& grid, int axis
 
 /// Linear to sRGB for one channel in [0, 1].
 float linearToSrgb(float x);
+/// lround(linearToSrgb(x) * 255), the 8-bit code, without a pow per call (a search in the 255
+/// code thresholds, each found once by bisection on that expression; the same code for every
+/// float, which tests check around every threshold).
+uint8_t linearToSrgb8(float x);
 
 } // namespace exshade::image

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Image identity of two builds: renders a fixed set of images with each build's exshade-render and
-# compares them pixel for pixel with `oiiotool --diff` (thresholds 0: any difference fails). The set
+# Image identity of two builds: renders a fixed set of images (EXRs and a few PNG previews) with
+# each build's exshade-render and compares them pixel for pixel with `oiiotool --diff` (thresholds
+# 0: any difference fails). The set
 # covers every shading model, term layers, the depth and normal planes, a point of interest, the
 # combinations, skipping off, density bricks over their budget (the walk gathers blocks), a
 # turntable, one thread, an orthographic view and a plain .vdb input. A change that is meant not
@@ -32,10 +33,10 @@ render_set() {
   local base=(--res 192,160 --quiet --float)
   run() { local name=$1; shift; "$r" "$@" -o "$out/$name.exr" "${base[@]}"; }
   run none "$c" --shading none --depth --normals
-  run lit "$c" --shading lit --depth --normals
+  run lit "$c" --shading lit --depth --normals --preview "$out/lit.png"
   run lit-level2 "$c" --shading lit --level 2
   run toon "$c" --shading toon --view superior
-  run exaggerated "$c"
+  run exaggerated "$c" --preview "$out/exaggerated.png"
   run exaggerated-planes "$c" --depth --normals --layers
   run exaggerated-focus "$c" --focus 10,-20,30 --focus-radius 25 --layers
   run exaggerated-clamp "$c" --combine clamp --weights 1,2,3 --view posterior
@@ -45,13 +46,13 @@ render_set() {
   run exaggerated-gather "$c" --depth --normals --layers "${gather[@]}"
   run none-gather "$c" --shading none "${gather[@]}"
   run exaggerated-1thread "$c" --threads 1 --step 1 --termination 1 --tf mri-brain
-  run turntable "$c" --turntable 3 --azimuth 20 --elevation 15
+  run turntable "$c" --turntable 3 --azimuth 20 --elevation 15 --preview "$out/turntable.png"
   run sphere "$s" --shading exaggerated --normals --layers
 }
 
 compare_sets() {
   local a=$1 b=$2 n=0 bad=0
-  for f in "$a"/*.exr; do
+  for f in "$a"/*.exr "$a"/*.png; do
     local g="$b/$(basename "$f")"
     n=$((n + 1))
     if [[ ! -f $g ]]; then echo "missing: $g"; bad=$((bad + 1)); continue; fi
