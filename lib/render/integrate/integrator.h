@@ -123,7 +123,7 @@ private:
             return sums.A >= stopAt;
         };
         walk.begin(rs.lattice, rs.k0, rs.k1);
-        walk.visit(sample);
+        walk.template visit<B == 1 && !S::kNormals>(sample); // the unshaded: the leaf's exit is rare (march/walk.h)
         if constexpr (B > 1) {
             if (shade.pending() > 0) sums.flush(shade, nterms);
         }

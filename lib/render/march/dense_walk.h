@@ -27,7 +27,7 @@ public:
         mK1 = k1;
     }
     /// Calls fn(k, p, -1) for each k in [k0, k1] until fn returns true.
-    template<class Visit>
+    template<bool RareExits = false, class Visit>
     EXSHADE_ALWAYS_INLINE void visit(Visit&& fn)
     {
         RayLattice::Fixed P[3];

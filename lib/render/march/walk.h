@@ -73,7 +73,10 @@ public:
     /// in the leaf" is one unsigned compare and the cell's mask word is the local x); entering the
     /// next leaf is inline too, its jumps out of line. density() and site() are the visited
     /// sample's, inside fn.
-    template<class Visit>
+    /// RareExits: the leaf's exit marked unlikely, which lets the compiler keep a light visitor's
+    /// sums in registers (the unshaded frame measured 0.96x with it); a shading visitor's frame
+    /// measured slower with it (exaggerated 1.1x), lit the same.
+    template<bool RareExits = false, class Visit>
     EXSHADE_ALWAYS_INLINE void visit(Visit&& fn)
     {
         for (;;) {
@@ -87,7 +90,8 @@ public:
                 bool stop = false;
                 while (K <= K1) {
                     // in the leaf: every local coordinate in [0, 8) voxels (a negative one sets the top bits)
-                    if (uint64_t(X | Y | Z) >= kLeafSpan) break;
+                    const bool leaves = uint64_t(X | Y | Z) >= kLeafSpan;
+                    if (RareExits ? __builtin_expect(leaves, 0) : leaves) break;
                     const int x = RayLattice::cellOf(X), y = RayLattice::cellOf(Y), z = RayLattice::cellOf(Z);
                     // bit (x << 6 | y << 3 | z): bit (y << 3 | z) of word x
                     if ((words[x] >> ((y << 3) | z)) & 1u) {
