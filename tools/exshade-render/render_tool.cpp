@@ -280,7 +280,7 @@ int run(const Cli& given)
     // level count and weights
     auto& sp = cli.render.shade;
     cli.render.levels = sp.levels = cli.levels.value_or(int(st.levels.size()));
-    cli.render.validateFor(st); // --levels and --level against the levels the stack holds
+    cli.render.SceneOptions::validateFor(st); // --levels and --level against the stack, before --weights' count
     if (cli.weights) {
         if (int(cli.weights->size()) != std::max(1, sp.levels - 1))
             throw UsageError("--weights needs " + std::to_string(std::max(1, sp.levels - 1)) + " values (one per level pair)");
@@ -290,7 +290,7 @@ int run(const Cli& given)
     }
     cli.render.progress = !cli.quiet;
     cli.render.focusRadius = cli.focusRadius.value_or(0.0); // 0: the default, resolved per scene
-    cli.render.validate();
+    cli.render.validate(); // the weights and focus radius just set (the rest was checked in parse)
 
     const auto tf = renderer::TransferFunction::fromArgument(
         cli.tf, renderer::ValueFrame::of(st.info.thresholdLo, st.info.p99, st.info.valueMin, st.info.valueMax));
