@@ -10,6 +10,10 @@ find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED) # libcli11-dev: header-only, /usr/share/cmake/CLI11
+# libcpp-httplib-dev: a compiled library; its .pc carries the feature macros it was built with
+# (OpenSSL, zlib, Brotli), which every file including httplib.h must define alike
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED COMPONENTS openvdb nanovdb)

@@ -18,6 +18,7 @@ exshade_fuzzer(fuzz_colormap_json exshade_render)
 exshade_fuzzer(fuzz_options_prep exshade_prep_tool)
 exshade_fuzzer(fuzz_options_render exshade_render_tool)
 exshade_fuzzer(fuzz_options_inspect exshade_inspect_tool)
+exshade_fuzzer(fuzz_view_request exshade_view_request)
 
 # A tool that writes the seed corpora from exshade's own writers (scripts/fuzz.sh --seeds).
 add_executable(make_fuzz_seeds make_seeds.cpp)

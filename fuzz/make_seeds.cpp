@@ -193,6 +193,11 @@ int main(int argc, char** argv)
     put("fuzz_options_render", "repeat", args({"s.vdb", "-o", "a.exr", "--repeat", "3", "--verbose", "--depth", "--normals"}));
     put("fuzz_options_inspect", "check", args({"a.vdb", "b.vdb", "--check", "--json"}));
     put("fuzz_options_inspect", "slice", args({"a.vdb", "--slice", "normal_level_2:z:90", "-o", "s.png"}));
+    // Viewer queries (a URL's query string).
+    put("fuzz_view_request", "render", "token=abc&exaggeration=4&view=superior&res=256,256&stream=s1");
+    put("fuzz_view_request", "exr", "stack=1&format=exr&layers=1&depth=1&normals=1&shading=exaggerated&levels=3&weights=1,0.5");
+    put("fuzz_view_request", "pick", "eye=1.5,-2.25,3e2&lookat=0,0,0&up=0,0,1&x=12.5&y=40&focus=1,2,3&focus-radius=20&light=-1,1,1");
+    put("fuzz_view_request", "forbidden", "tf=ct-bone&no-skip=1&ortho=0&termination=0.99&background=0.1%2C0.2%2C0.3&output=%2Ftmp%2Fx.exr");
     std::remove((tmp + "/s.vdb").c_str());
     std::remove((tmp + "/h.vdb").c_str());
     std::remove((tmp + "/p.vdb").c_str());

@@ -30,7 +30,7 @@ foreach(pair "1;2" "3;4" "5;6" "7;8")
 endforeach()
 # render/: scene/ (built once per scene), march/ (a ray's lattice and walks), shade/ (one shader a
 # model), integrate/ (the compositing loop; each model's marchers in their own translation unit)
-exshade_library(render SOURCES render/camera.cpp render/renderer.cpp
+exshade_library(render SOURCES render/camera.cpp render/renderer.cpp render/pick.cpp
                                render/scene/transfer_function.cpp render/scene/occupancy.cpp render/scene/density_bricks.cpp
                                render/scene/leaf_map.cpp render/scene/normal_pack.cpp render/scene/scene.cpp
                                render/integrate/march_one_level.cpp ${EXSHADE_EXAGGERATED_MARCHERS}

@@ -30,7 +30,7 @@ if [[ ! -f build-fuzz/build.ninja ]]; then
     -DEXSHADE_FUZZ=ON -DBUILD_TESTING=OFF >/dev/null
 fi
 HARNESSES=(fuzz_vdb fuzz_nifti fuzz_nifti_gz fuzz_nrrd fuzz_nrrd_detached fuzz_raw fuzz_tf_json
-           fuzz_colormap_json fuzz_options_prep fuzz_options_render fuzz_options_inspect)
+           fuzz_colormap_json fuzz_options_prep fuzz_options_render fuzz_options_inspect fuzz_view_request)
 if (($# > 0)); then HARNESSES=("$@"); fi
 cmake --build build-fuzz -j "${EXSHADE_JOBS:-2}" --target "${HARNESSES[@]}" make_fuzz_seeds
 case "$MODE" in

@@ -13,6 +13,8 @@ PACKAGES=(
   libnifti2-dev libteem-dev
   mricron-data libvolpack1-dev invesalius-examples insighttoolkit5-examples
   python3-matplotlib
+  libcpp-httplib-dev
+  chromium chromium-driver python3-selenium
 )
 
 # The benchmarks' peers (scripts/bench.sh): VTK's CPU ray caster, under Xvfb.

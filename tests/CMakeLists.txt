@@ -38,6 +38,7 @@ exshade_test(test_vdb_check)
 add_dependencies(test_vdb_check exshade-prep exshade-render exshade-inspect)
 exshade_test(test_launch)
 add_dependencies(test_launch exshade-prep exshade-render)
+exshade_test(test_view exshade_view_tool)
 
 # Benchmarks: their own targets, run by scripts/bench.sh, never by ctest, and not built under the
 # sanitizers (nothing runs them there; they would only lengthen CI's sanitizer build).
@@ -70,7 +71,8 @@ set(EXSHADE_FUZZ_HARNESSES
   "fuzz_vdb:exshade_stack" "fuzz_nifti:exshade_io" "fuzz_nifti_gz:exshade_io" "fuzz_nrrd:exshade_io"
   "fuzz_nrrd_detached:exshade_io" "fuzz_raw:exshade_io" "fuzz_tf_json:exshade_render"
   "fuzz_colormap_json:exshade_render" "fuzz_options_prep:exshade_prep_tool"
-  "fuzz_options_render:exshade_render_tool" "fuzz_options_inspect:exshade_inspect_tool")
+  "fuzz_options_render:exshade_render_tool" "fuzz_options_inspect:exshade_inspect_tool"
+  "fuzz_view_request:exshade_view_request")
 foreach(entry ${EXSHADE_FUZZ_HARNESSES})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 h)

@@ -127,6 +127,7 @@ std::string CommandLine::displayName(const std::string& names)
 void CommandLine::flag(const std::string& names, const std::string& help, std::function<void()> set)
 {
     mApp->add_flag_callback(names, std::move(set), help)->group(mSection)->trigger_on_parse()->disable_flag_override();
+    mInfo.push_back({mSection, displayName(names), "", help, "", {}, {}, {}, false});
 }
 
 void CommandLine::flag(const std::string& names, const std::string& help, bool& target)
@@ -145,6 +146,20 @@ void CommandLine::option(const std::string& names, const std::string& valueName,
     auto* opt = mApp->add_option_function<std::string>(names, std::move(set), help);
     opt->group(mSection)->type_name(valueName)->trigger_on_parse();
     if (!shownDefault.empty()) opt->default_str(shownDefault);
+    mInfo.push_back({mSection, displayName(names), valueName, help, shownDefault, {}, {}, {}, false});
+}
+
+void CommandLine::choices(std::vector<std::string> values)
+{
+    if (!mInfo.empty()) mInfo.back().choices = std::move(values);
+}
+
+std::vector<std::string> CommandLine::splitChoices(const std::string& list)
+{
+    std::vector<std::string> out;
+    std::istringstream is(list);
+    for (std::string v; std::getline(is, v, '|');) out.push_back(v);
+    return out;
 }
 
 void CommandLine::text(const std::string& names, const std::string& valueName, const std::string& help,

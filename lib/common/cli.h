@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -27,6 +28,18 @@ namespace exshade::cli {
 
 /// "%g" of a number: how defaults are shown.
 std::string formatNumber(double v);
+
+/// What the table says of one option, for an interface built from it (exshade-view's controls).
+struct OptionInfo {
+    std::string section;
+    std::string name;        ///< the display name ("--output")
+    std::string valueName;   ///< empty for a flag
+    std::string help, shownDefault;
+    std::vector<std::string> choices;  ///< the values it takes, when they are a fixed list (choices())
+    std::optional<double> lo, hi;      ///< number(): its range
+    bool integer = false;              ///< number() of an integer target
+    bool flag() const { return valueName.empty(); }
+};
 
 class CommandLine {
 public:
@@ -67,7 +80,15 @@ public:
             if constexpr (std::is_integral_v<T>) target = T(parseInt(name, v, (long long)lo, (long long)hi));
             else target = T(parseDouble(name, v, lo, hi));
         }, formatNumber(double(target)));
+        mInfo.back().lo = lo;
+        mInfo.back().hi = hi;
+        mInfo.back().integer = std::is_integral_v<T>;
     }
+    /// The values the option declared last takes, when they are a fixed list (for an interface;
+    /// its setter still checks them).
+    void choices(std::vector<std::string> values);
+    /// Splits "a|b|c" into its values.
+    static std::vector<std::string> splitChoices(const std::string& list);
 
     /// The positional arguments, in order. Parses; false when -h/--help was given.
     bool parse(int argc, char** argv, std::vector<std::string>& positionals);
@@ -75,6 +96,8 @@ public:
     std::string help() const;
     /// Every name the parser accepts ("-o", "--output", ...), in declaration order.
     std::vector<std::string> names() const;
+    /// Every option but the help flag, in declaration order.
+    const std::vector<OptionInfo>& options() const { return mInfo; }
 
     /// The name used in messages: the first long name ("--output"), else the first short one.
     static std::string displayName(const std::string& names);
@@ -82,6 +105,7 @@ public:
 private:
     std::unique_ptr<CLI::App> mApp;
     std::string mSection;
+    std::vector<OptionInfo> mInfo;
 };
 
 } // namespace exshade::cli

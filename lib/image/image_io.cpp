@@ -7,7 +7,7 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
-#include <OpenEXR/ImfStdIO.h>
+#include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfThreading.h>
 #include <Imath/half.h>
 #include <png.h>
@@ -39,23 +39,59 @@ void matchExrThreadsToTbb()
     if (Imf::globalThreadCount() != n) Imf::setGlobalThreadCount(n);
 }
 
-/// An 8-bit RGB PNG, through a temporary file.
-void writePngRgb8(const std::string& path, int width, int height, const std::vector<uint8_t>& px)
+/// `bytes` as the file `path`, through a temporary file (a failure to write, flush or close is a
+/// FileError naming `path`; `what` names the format in it).
+void writeBytes(const std::string& path, const std::string& bytes, const char* what)
 {
     exshade::writeAtomically(path, [&](const std::string& tmp) {
-        png_image im;
-        std::memset(&im, 0, sizeof im);
-        im.version = PNG_IMAGE_VERSION;
-        im.width = png_uint_32(width);
-        im.height = png_uint_32(height);
-        im.format = PNG_FORMAT_RGB;
-        if (!png_image_write_to_file(&im, tmp.c_str(), 0, px.data(), 0, nullptr)) {
-            const std::string e = im.message[0] ? im.message : std::strerror(errno);
-            png_image_free(&im);
-            throw FileError(path, "cannot write PNG: " + e);
-        }
+        std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
+        if (!os) throw FileError(path, std::string("cannot write: ") + std::strerror(errno));
+        os.write(bytes.data(), std::streamsize(bytes.size()));
+        os.close();
+        if (!os) throw FileError(path, std::string("cannot write ") + what + ": the stream failed on write, flush or close (disk full?)");
     });
 }
+
+/// An 8-bit RGB PNG in memory. `context` names the target in an error.
+std::string encodePngRgb8(int width, int height, const std::vector<uint8_t>& px, const std::string& context)
+{
+    png_image im;
+    std::memset(&im, 0, sizeof im);
+    im.version = PNG_IMAGE_VERSION;
+    im.width = png_uint_32(width);
+    im.height = png_uint_32(height);
+    im.format = PNG_FORMAT_RGB;
+    const auto fail = [&]() {
+        const std::string e = im.message[0] ? im.message : "libpng failed";
+        png_image_free(&im);
+        throw FileError(context, "cannot write PNG: " + e);
+    };
+    png_alloc_size_t size = 0;
+    if (!png_image_write_to_memory(&im, nullptr, &size, 0, px.data(), 0, nullptr)) fail();
+    std::string out(size, '\0');
+    if (!png_image_write_to_memory(&im, out.data(), &size, 0, px.data(), 0, nullptr)) fail();
+    out.resize(size);
+    return out;
+}
+
+/// An OpenEXR output stream into memory.
+class MemoryStream : public Imf::OStream {
+public:
+    MemoryStream() : Imf::OStream("memory") {}
+    void write(const char c[], int n) override
+    {
+        if (mPos + size_t(n) > mData.size()) mData.resize(mPos + size_t(n));
+        std::memcpy(&mData[mPos], c, size_t(n));
+        mPos += size_t(n);
+    }
+    uint64_t tellp() override { return mPos; }
+    void seekp(uint64_t pos) override { mPos = size_t(pos); }
+    std::string take() { return std::move(mData); }
+
+private:
+    std::string mData;
+    size_t mPos = 0;
+};
 
 /// The EXR channels written, in order: RGBA, Z and N.X/Y/Z when asked for, then the image's term
 /// layers (exaggerated shading with RenderOptions::termLayers): albedo, then c_0 .. c_{L-2} as
@@ -136,7 +172,7 @@ uint8_t linearToSrgb8(float x)
     return uint8_t(std::upper_bound(t.begin(), t.end(), x, [](float v, float e) { return v < e; }) - t.begin());
 }
 
-void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
+std::string encodeExr(const Image& img, const ExrOptions& o, const std::string& path)
 {
     const std::vector<std::string> names = exrChannelNames(img, o);
     const int nc = int(names.size());
@@ -152,41 +188,40 @@ void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
         for (size_t i = 0; i < planes.size(); ++i) halves[i] = half(planes[i]);
     }
     matchExrThreadsToTbb();
-    exshade::writeAtomically(path, [&](const std::string& tmp) {
-        try {
-            Imf::Header header(img.width, img.height);
-            header.compression() = Imf::ZIP_COMPRESSION;
-            for (const auto& [k, v] : o.attributes) header.insert("exshade:" + k, Imf::StringAttribute(v));
-            Imf::FrameBuffer fb;
-            const Imf::PixelType type = o.floatPixels ? Imf::FLOAT : Imf::HALF;
-            const size_t size = o.floatPixels ? sizeof(float) : sizeof(half);
-            for (int c = 0; c < nc; ++c) {
-                header.channels().insert(names[size_t(c)], Imf::Channel(type));
-                char* base = o.floatPixels ? reinterpret_cast<char*>(&planes[size_t(c) * n])
-                                           : reinterpret_cast<char*>(&halves[size_t(c) * n]);
-                fb.insert(names[size_t(c)], Imf::Slice(type, base, size, size * size_t(img.width)));
-            }
-            // our own stream, so a failure to flush or close (a full disk) is seen: OpenEXR writes
-            // the line-offset table in OutputFile's destructor and ignores errors there
-            std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-            if (!os) throw FileError(path, std::string("cannot write: ") + std::strerror(errno));
-            {
-                Imf::StdOFStream stream(os, tmp.c_str());
-                Imf::OutputFile out(stream, header);
-                out.setFrameBuffer(fb);
-                out.writePixels(img.height);
-            }
-            os.close();
-            if (!os) throw FileError(path, "cannot write EXR: the stream failed on flush or close (disk full?)");
-        } catch (const FileError&) {
-            throw;
-        } catch (const std::exception& e) {
-            throw FileError(path, std::string("cannot write EXR: ") + e.what());
+    try {
+        Imf::Header header(img.width, img.height);
+        header.compression() = Imf::ZIP_COMPRESSION;
+        for (const auto& [k, v] : o.attributes) header.insert("exshade:" + k, Imf::StringAttribute(v));
+        Imf::FrameBuffer fb;
+        const Imf::PixelType type = o.floatPixels ? Imf::FLOAT : Imf::HALF;
+        const size_t size = o.floatPixels ? sizeof(float) : sizeof(half);
+        for (int c = 0; c < nc; ++c) {
+            header.channels().insert(names[size_t(c)], Imf::Channel(type));
+            char* base = o.floatPixels ? reinterpret_cast<char*>(&planes[size_t(c) * n])
+                                       : reinterpret_cast<char*>(&halves[size_t(c) * n]);
+            fb.insert(names[size_t(c)], Imf::Slice(type, base, size, size * size_t(img.width)));
         }
-    });
+        // into memory, written by the caller: a failure to write the file (a full disk) is
+        // seen there, where OpenEXR, which writes the line-offset table in OutputFile's
+        // destructor, would ignore it
+        MemoryStream stream;
+        {
+            Imf::OutputFile out(stream, header);
+            out.setFrameBuffer(fb);
+            out.writePixels(img.height);
+        }
+        return stream.take();
+    } catch (const std::exception& e) {
+        throw FileError(path, std::string("cannot write EXR: ") + e.what());
+    }
 }
 
-void writePng(const std::string& path, const Image& img, const std::array<float, 3>& bg)
+void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
+{
+    writeBytes(path, encodeExr(img, o, path), "EXR");
+}
+
+std::string encodePng(const Image& img, const std::array<float, 3>& bg, const std::string& path)
 {
     std::vector<uint8_t> px(size_t(img.width) * img.height * 3);
     for (size_t i = 0, n = size_t(img.width) * img.height; i < n; ++i) {
@@ -196,7 +231,12 @@ void writePng(const std::string& path, const Image& img, const std::array<float,
             px[i * 3 + c] = linearToSrgb8(lin);
         }
     }
-    writePngRgb8(path, img.width, img.height, px);
+    return encodePngRgb8(img.width, img.height, px, path);
+}
+
+void writePng(const std::string& path, const Image& img, const std::array<float, 3>& bg)
+{
+    writeBytes(path, encodePng(img, bg, path), "PNG");
 }
 
 void writeSlice(const std::string& path, const openvdb::GridBase& grid, int axis, int index)
@@ -253,7 +293,7 @@ void writeSlice(const std::string& path, const openvdb::GridBase& grid, int axis
     } else {
         throw FileError(path, "grid '" + grid.getName() + "' is of type " + grid.valueType() + "; slices draw float and vec3s grids");
     }
-    writePngRgb8(path, W, H, px);
+    writeBytes(path, encodePngRgb8(W, H, px, path), "PNG");
 }
 
 ExrContents readExr(const std::string& path)

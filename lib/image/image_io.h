@@ -23,6 +23,9 @@ struct ExrOptions {
 
 void writeExr(const std::string& path, const Image& img, const ExrOptions& o);
 void writePng(const std::string& path, const Image& img, const std::array<float, 3>& background);
+/// The bytes writeExr and writePng write (`path` names the target in an error: FileError).
+std::string encodeExr(const Image& img, const ExrOptions& o, const std::string& path);
+std::string encodePng(const Image& img, const std::array<float, 3>& background, const std::string& path);
 
 /// What readExr returns: channel names, size, pixels (all channels, float) and attributes.
 struct ExrContents {

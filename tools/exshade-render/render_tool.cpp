@@ -50,6 +50,7 @@ cli::CommandLine commandLine(Cli& c)
     cl.section("shading");
     cl.option("--shading", "M", shading::modelNames(), [&r](const std::string& v) { r.model = shading::parseModel(v); },
               shading::modelName(r.model));
+    cl.choices(cli::CommandLine::splitChoices(shading::modelNames()));
     cl.number("--exaggeration", "A", "soft-toon gain a of the scale terms and of toon shading", sp.exaggeration, 1e-3, 1000);
     cl.number("--level", "I", "lit and toon: shade with normal level I; level 0 is the gradient", r.level, 0, shading::kMaxLevels - 1);
     cl.option("--levels", "N", "normal levels used by exaggerated shading",
@@ -62,6 +63,7 @@ cli::CommandLine commandLine(Cli& c)
     cl.option("--weight-scheme", "S", shading::weightSchemeNames() + ": k_i proportional to sigma_{i+1}^p",
               [&c](const std::string& v) { c.weightScheme = shading::parseWeightScheme(v); },
               shading::weightSchemeName(c.weightScheme));
+    cl.choices(cli::CommandLine::splitChoices(shading::weightSchemeNames()));
     cl.number("--detail", "G", "weight of the scale terms' mean against the base coat's", sp.detailGain, 0.0, 1e6);
     cl.number("--base-weight", "K", "weight k_b of the base coat against the detail's G, > 0", sp.baseWeight, 1e-6, 1e6);
     cl.number("--base-exaggeration", "A", "gain a_b of the base coat (1 is a cosine, lit-like)", sp.baseExaggeration, 1e-3, 1000);
@@ -71,10 +73,12 @@ cli::CommandLine commandLine(Cli& c)
                   if (v != "unit" && v != "raw") throw UsageError("--light-projection: unit|raw, not '" + v + "'");
                   sp.normalizeLight = v == "unit";
               }, sp.normalizeLight ? "unit" : "raw");
+    cl.choices({"unit", "raw"});
     cl.option("--combine", "C", shading::combineNames() + ": detail added to the base coat's shade and bent smoothly "
                                 "toward black or white where it would leave them (never clips), or added and clamped, "
                                 "or both divided by k_b + G",
               [&sp](const std::string& v) { sp.combine = shading::parseCombine(v); }, shading::combineName(sp.combine));
+    cl.choices(cli::CommandLine::splitChoices(shading::combineNames()));
     cl.option("--focus", "X,Y,Z", "point of interest (world): detail falls off away from it",
               [&r](const std::string& v) { r.focus = vec3("--focus", v); }, "none");
     cl.option("--focus-radius", "R", "the falloff's sigma, world units",
@@ -88,6 +92,7 @@ cli::CommandLine commandLine(Cli& c)
     std::string presets;
     for (const auto& p : renderer::TransferFunction::presetNames()) presets += (presets.empty() ? "" : "|") + p;
     cl.text("--tf", "PRESET|FILE", presets + ", or a .json file (exshade's or a ParaView colour-map export)", c.tf);
+    cl.choices(renderer::TransferFunction::presetNames()); // a file is a value too, not a choice
 
     cl.section("marching");
     cl.number("--step", "S", "sample spacing in voxels", r.step, 0.01, 16);
@@ -109,6 +114,7 @@ cli::CommandLine commandLine(Cli& c)
                                      "(NIfTI sform/qform, NRRD space; docs/FRAMES.md); the default there is left, "
                                      "superior up, and a named view sets --elevation to 0 unless given",
               [&cam](const std::string& v) { cam.view = renderer::parseView(v); });
+    cl.choices(cli::CommandLine::splitChoices(renderer::viewNames()));
     cl.number("--azimuth", "DEG", "orbit angle about the view's up axis", cam.azimuth, -3600, 3600);
     cl.option("--elevation", "DEG", "orbit angle above the equator", [&c](const std::string& v) {
         c.camera.elevation = parseDouble("--elevation", v, -90, 90);
@@ -204,22 +210,22 @@ std::string frameName(const std::string& path, int i)
 namespace {
 
 /// The EXR attributes of a frame: the parameters it was rendered with and the camera it was seen by.
-image::FrameFacts frameFacts(const Cli& cli, const renderer::TransferFunction& tf, const stack::Stack& st,
+image::FrameFacts frameFacts(const Cli& cli, const renderer::RenderOptions& opts, const renderer::TransferFunction& tf, const stack::Stack& st,
                              const renderer::CameraOptions& cam, const renderer::Camera& camera)
 {
-    const auto& sp = cli.render.shade;
+    const auto& sp = opts.shade;
     const auto array = [](const glm::dvec3& v) { return std::array<double, 3>{v.x, v.y, v.z}; };
     image::FrameFacts facts;
     facts.commandLine = cli.commandLine;
-    facts.shading = shading::modelName(cli.render.model);
+    facts.shading = shading::modelName(opts.model);
     facts.transferFunction = tf.name();
-    facts.step = cli.render.step;
-    facts.termination = cli.render.termination;
+    facts.step = opts.step;
+    facts.termination = opts.termination;
     facts.exaggeration = sp.exaggeration;
     facts.levels = sp.levels;
-    if (cli.render.model == shading::Model::Lit || cli.render.model == shading::Model::Toon)
-        facts.level = cli.render.level;
-    if (cli.render.termLayers) {
+    if (opts.model == shading::Model::Lit || opts.model == shading::Model::Toon)
+        facts.level = opts.level;
+    if (opts.termLayers) {
         // the combination's weights: the layers rebuild the image as offset*albedo +
         // sum_j coef_j*layer_j exactly with --combine normalize (with --focus the scale
         // layers hold the terms after the falloff, so the same coefficients apply)
@@ -255,6 +261,39 @@ struct FrameReport {
 
 } // namespace
 
+renderer::RenderOptions renderOptionsFor(const Cli& cli, const stack::Stack& st)
+{
+    renderer::RenderOptions o = cli.render;
+    auto& sp = o.shade;
+    o.levels = sp.levels = cli.levels.value_or(int(st.levels.size()));
+    o.SceneOptions::validateFor(st); // --levels and --level against the stack, before --weights' count
+    if (cli.weights) {
+        if (int(cli.weights->size()) != std::max(1, sp.levels - 1))
+            throw UsageError("--weights needs " + std::to_string(std::max(1, sp.levels - 1)) + " values (one per level pair)");
+        for (size_t i = 0; i < cli.weights->size(); ++i) sp.weights[i] = float((*cli.weights)[i]);
+    } else {
+        sp.weights = shading::schemeWeights(cli.weightScheme, st.info.levelSigmas, sp.levels);
+    }
+    o.progress = !cli.quiet;
+    o.focusRadius = cli.focusRadius.value_or(0.0); // 0: the default, resolved per scene
+    o.validate(); // the weights and focus radius just set (the rest was checked in parse)
+    return o;
+}
+
+renderer::TransferFunction transferFunctionFor(const Cli& cli, const stack::Stack& st)
+{
+    return renderer::TransferFunction::fromArgument(
+        cli.tf, renderer::ValueFrame::of(st.info.thresholdLo, st.info.p99, st.info.valueMin, st.info.valueMax));
+}
+
+image::ExrOptions exrOptionsFor(const Cli& cli, const renderer::RenderOptions& options, const renderer::TransferFunction& tf,
+                                const stack::Stack& st, const renderer::CameraOptions& cam, const renderer::Camera& camera)
+{
+    auto exr = cli.exr;
+    exr.attributes = image::frameAttributes(frameFacts(cli, options, tf, st, cam, camera));
+    return exr;
+}
+
 int run(const Cli& given)
 {
     if (!given.help.empty()) { std::fputs(given.help.c_str(), stdout); return 0; }
@@ -277,23 +316,8 @@ int run(const Cli& given)
     const stack::Stack& st = *shared;
     const double loadSeconds = t.seconds();
 
-    // level count and weights
-    auto& sp = cli.render.shade;
-    cli.render.levels = sp.levels = cli.levels.value_or(int(st.levels.size()));
-    cli.render.SceneOptions::validateFor(st); // --levels and --level against the stack, before --weights' count
-    if (cli.weights) {
-        if (int(cli.weights->size()) != std::max(1, sp.levels - 1))
-            throw UsageError("--weights needs " + std::to_string(std::max(1, sp.levels - 1)) + " values (one per level pair)");
-        for (size_t i = 0; i < cli.weights->size(); ++i) sp.weights[i] = float((*cli.weights)[i]);
-    } else {
-        sp.weights = shading::schemeWeights(cli.weightScheme, st.info.levelSigmas, sp.levels);
-    }
-    cli.render.progress = !cli.quiet;
-    cli.render.focusRadius = cli.focusRadius.value_or(0.0); // 0: the default, resolved per scene
-    cli.render.validate(); // the weights and focus radius just set (the rest was checked in parse)
-
-    const auto tf = renderer::TransferFunction::fromArgument(
-        cli.tf, renderer::ValueFrame::of(st.info.thresholdLo, st.info.p99, st.info.valueMin, st.info.valueMax));
+    cli.render = renderOptionsFor(cli, st);
+    const auto tf = transferFunctionFor(cli, st);
     t.reset();
     const renderer::Scene scene(shared, tf, cli.render);
     const double buildSeconds = t.seconds();
@@ -355,8 +379,7 @@ int run(const Cli& given)
             r.stats.seconds = later[(later.size() - 1) / 2];
         }
         finishWrite(); // the previous frame's
-        auto exr = cli.exr;
-        exr.attributes = image::frameAttributes(frameFacts(cli, tf, st, cam, r.camera));
+        auto exr = exrOptionsFor(cli, cli.render, tf, st, cam, r.camera);
         const std::string preview = cli.preview.empty() ? "" : cli.turntable ? frameName(cli.preview, f) : cli.preview;
         writing = std::async(std::launch::async, [&img, out = r.out, exr = std::move(exr), preview,
                                                   background = cli.background] {

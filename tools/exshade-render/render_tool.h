@@ -46,6 +46,17 @@ Cli parse(int argc, char** argv);
 /// OUT.exr's name for turntable frame `i`: OUT_0000.exr, ...
 std::string frameName(const std::string& path, int i);
 
+/// The render options of a frame of `st`: the command line's, with the levels in use, the
+/// scale-term weights (given, or by the weight scheme over the stack's sigmas) and the focus
+/// radius resolved and every rule checked (UsageError naming the option).
+exshade::render::RenderOptions renderOptionsFor(const Cli& cli, const stack::Stack& st);
+/// The --tf transfer function, over the stack's value range.
+exshade::render::TransferFunction transferFunctionFor(const Cli& cli, const stack::Stack& st);
+/// What -o writes for a frame: the command line's EXR choices and the frame's attributes.
+image::ExrOptions exrOptionsFor(const Cli& cli, const exshade::render::RenderOptions& options,
+                                const exshade::render::TransferFunction& tf, const stack::Stack& st,
+                                const exshade::render::CameraOptions& cam, const exshade::render::Camera& camera);
+
 /// The tool on a parsed command line (see the contract above).
 int run(const Cli& cli);
 /// run(parse(argc, argv)).
