@@ -39,6 +39,18 @@ add_dependencies(test_vdb_check exshade-prep exshade-render exshade-inspect)
 exshade_test(test_launch)
 add_dependencies(test_launch exshade-prep exshade-render)
 exshade_test(test_view exshade_view_tool)
+# The viewer end to end, on Colin27 (prepped once, a fixture): a load-and-fault test of the server
+# and the page in headless Chromium (tests/view/; Debian's chromium, chromium-driver, python3-selenium)
+add_test(NAME View.PrepColin27 COMMAND ${PROJECT_BINARY_DIR}/bin/exshade-prep
+         /usr/share/mricron/templates/ch2bet.nii.gz -o ${PROJECT_BINARY_DIR}/view-test/ch2bet.vdb --quiet)
+set_tests_properties(View.PrepColin27 PROPERTIES FIXTURES_SETUP colin27 TIMEOUT 600)
+add_test(NAME View.ServerSurvivesLoadAndFaults COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/view/load_test.py
+         ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/view-test/ch2bet.vdb)
+add_test(NAME View.BrowserShowsTheRenderersPixels COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/view/browser_test.py
+         ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/view-test/ch2bet.vdb)
+set_tests_properties(View.ServerSurvivesLoadAndFaults View.BrowserShowsTheRenderersPixels PROPERTIES
+                     FIXTURES_REQUIRED colin27 TIMEOUT 900 RUN_SERIAL TRUE)
+add_dependencies(test_view exshade-view exshade-prep exshade-render)
 
 # Benchmarks: their own targets, run by scripts/bench.sh, never by ctest, and not built under the
 # sanitizers (nothing runs them there; they would only lengthen CI's sanitizer build).

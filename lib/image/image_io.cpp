@@ -61,6 +61,7 @@ std::string encodePngRgb8(int width, int height, const std::vector<uint8_t>& px,
     im.width = png_uint_32(width);
     im.height = png_uint_32(height);
     im.format = PNG_FORMAT_RGB;
+    im.flags = PNG_IMAGE_FLAG_FAST; // zlib for speed: the previews are written every frame (a viewer, a turntable)
     const auto fail = [&]() {
         const std::string e = im.message[0] ? im.message : "libpng failed";
         png_image_free(&im);
