@@ -20,10 +20,26 @@ std::string lower(std::string s)
     return s;
 }
 
+/// `text` on one line: a control character (a value echoed in a message may hold any) as \xNN.
+std::string oneLine(const std::string& text)
+{
+    std::string out;
+    for (const char c : text) {
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned char>(c));
+            out += buf;
+        } else {
+            out += c;
+        }
+    }
+    return out;
+}
+
 void sendText(httplib::Response& res, int status, const std::string& text)
 {
     res.status = status;
-    res.set_content(text + "\n", "text/plain; charset=utf-8");
+    res.set_content(oneLine(text) + "\n", "text/plain; charset=utf-8");
 }
 
 Params paramsOf(const httplib::Request& req)
@@ -171,10 +187,12 @@ std::string HttpServer::url() const
 void HttpServer::routes()
 {
     httplib::Server& s = *mServer;
-    s.new_task_queue = [] { return new httplib::ThreadPool(24); };
-    s.set_read_timeout(5, 0);
+    // a thread a connection (cpp-httplib): enough for many idle browser connections, each closed
+    // after 2 s without a request, and a slow sender after 2 s without a byte
+    s.new_task_queue = [] { return new httplib::ThreadPool(64); };
+    s.set_read_timeout(2, 0);
     s.set_write_timeout(5, 0);
-    s.set_keep_alive_timeout(5);
+    s.set_keep_alive_timeout(2);
     s.set_keep_alive_max_count(1000);
     s.set_payload_max_length(1 << 16);
     s.set_default_headers({{"Cache-Control", "no-store"}, {"X-Content-Type-Options", "nosniff"},
@@ -233,14 +251,6 @@ void HttpServer::routes()
     s.Get("/api/stacks", [this](const httplib::Request&, httplib::Response& res) {
         res.set_content(stacksJson(mService), "application/json");
     });
-    s.Get("/api/command", [this](const httplib::Request& req, httplib::Response& res) {
-        try {
-            const Request r = parseRequest(paramsOf(req), mService.paths(), mOptions.maxPixels);
-            res.set_content(shellCommand(r.args) + "\n", "text/plain; charset=utf-8");
-        } catch (const std::exception& e) {
-            sendText(res, 400, e.what());
-        }
-    });
     const auto serve = [this](RenderService::Kind kind) {
         return [this, kind](const httplib::Request& req, httplib::Response& res) {
             Request r;
@@ -264,6 +274,7 @@ void HttpServer::routes()
     s.Get("/render", serve(RenderService::Kind::Image));
     s.Get("/api/pick", serve(RenderService::Kind::Pick));
     s.Get("/api/camera", serve(RenderService::Kind::Camera));
+    s.Get("/api/command", serve(RenderService::Kind::Command));
 }
 
 } // namespace exshade::tools::view

@@ -149,6 +149,10 @@ Reply RenderService::perform(const Job& job)
             reply.body = nlohmann::json{{"eye", triple(camera.eye())}, {"lookat", triple(camera.lookat())},
                                         {"up", triple(camera.up())}, {"label", camera.viewLabel()}}.dump();
             break;
+        case Kind::Command:
+            reply.type = "text/plain; charset=utf-8";
+            reply.body = shellCommand(q.args) + "\n";
+            break;
         case Kind::Pick: {
             if (!q.at) throw UsageError("x and y: a pick needs the image position");
             const auto p = renderer::pick(scene, camera, (*q.at)[0], (*q.at)[1]);

@@ -36,9 +36,10 @@ struct Reply {
 
 class RenderService {
 public:
-    /// What a request asks for: the image (PNG or EXR), the point a pixel shows (JSON), or the camera
-    /// its options make (JSON).
-    enum class Kind { Image, Pick, Camera };
+    /// What a request asks for: the image (PNG or EXR), the point a pixel shows (JSON), the camera
+    /// its options make (JSON), or the exshade-render command line of its image (text; checked
+    /// against the stack as the image is).
+    enum class Kind { Image, Pick, Camera, Command };
 
     /// Loads every stack (the errors of stack::loadForRendering) and starts the worker, which
     /// builds each stack's default Scene first.

@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdio>
 #include <pthread.h>
+#include <chrono>
 #include <thread>
 
 namespace exshade::tools::view {
@@ -59,10 +60,14 @@ int run(const Cli& cli)
     if (!cli.help.empty()) { std::fputs(cli.help.c_str(), stdout); return 0; }
     // SIGINT and SIGTERM are taken by one thread (sigwait), which stops the server; every thread
     // started from here on inherits the mask
+    // (their default action first: a shell starts a background job with SIGINT ignored, and an
+    // ignored signal never reaches sigwait)
     sigset_t stopSignals;
     sigemptyset(&stopSignals);
     sigaddset(&stopSignals, SIGINT);
     sigaddset(&stopSignals, SIGTERM);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
     pthread_sigmask(SIG_BLOCK, &stopSignals, nullptr);
 
     openvdb::initialize();
@@ -79,7 +84,13 @@ int run(const Cli& cli)
     std::thread signals([&] {
         int sig = 0;
         sigwait(&stopSignals, &sig);
+        // no new connection, no new render; the connections open (a browser keeps one alive) end
+        // at their read timeout, which a Ctrl-C does not wait for beyond a moment
         server.stop();
+        service.stop();
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        std::fprintf(stderr, "exshade-view: stopped\n");
+        exitDone();
     });
     signals.detach(); // when the server stops otherwise, it waits on in sigwait until the process ends
     const size_t n = service.stacks().size();

@@ -14,6 +14,11 @@
 // when a newer one comes (409, ignored). A response is painted only if it is newer than the one
 // painted. #status's data-frame counts paints; data-rest is "1" when the image shown is the
 // full-resolution frame of the current state.
+//
+// Controls: #opt-NAME holds option NAME's value (a <select> for choices, a checkbox for a flag, a
+// text box otherwise; for a number with a range, the text box with the exact value beside a slider
+// #opt-NAME-range); only values that differ from the default are sent. #opt-eye/lookat/up are
+// read-only: the orbit's. Double-click a label: back to the default.
 'use strict';
 
 (() => {
