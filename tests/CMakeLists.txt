@@ -41,6 +41,7 @@ add_dependencies(test_launch exshade-prep exshade-render)
 exshade_test(test_view exshade_view_tool)
 # The viewer end to end, on Colin27 (prepped once, a fixture): a load-and-fault test of the server
 # and the page in headless Chromium (tests/view/; Debian's chromium, chromium-driver, python3-selenium)
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/view-test)
 add_test(NAME View.PrepColin27 COMMAND ${PROJECT_BINARY_DIR}/bin/exshade-prep
          /usr/share/mricron/templates/ch2bet.nii.gz -o ${PROJECT_BINARY_DIR}/view-test/ch2bet.vdb --quiet)
 set_tests_properties(View.PrepColin27 PROPERTIES FIXTURES_SETUP colin27 TIMEOUT 600)
