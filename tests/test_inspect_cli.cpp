@@ -58,9 +58,10 @@ TEST(InspectCli, ReportsTheFactsOfAKnownStack)
 {
     std::string out;
     ASSERT_EQ(inspect(goodStack() + " --check", &out), 0) << out;
-    for (const char* s : {"exshade stack, 5 grid(s)", "density  float  class fog volume", "normal_level_2  vec3s",
+    for (const char* s : {"exshade stack, 4 grid(s)", "density  float  class fog volume", "normal_level_2  vec3s",
                           "vector type covariant normalize", "exshade_estimator: bspline", "exshade_filter: bilateral",
-                          "mean angle to the previous level", "check: ok", "percentiles", "bytes per active voxel"})
+                          "mean angle to the previous level", "check: ok", "percentiles", "bytes per active voxel",
+                          "half precision on disk"})
         EXPECT_NE(out.find(s), std::string::npos) << s << "\n" << out;
 }
 
@@ -151,14 +152,16 @@ TEST(InspectCli, JsonParsesAndMatchesTheTextOutput)
     EXPECT_TRUE(f["is_stack"].get<bool>());
     EXPECT_TRUE(f["problems"].empty());
     EXPECT_EQ(f["metadata"]["exshade_levels"], "3");
-    ASSERT_EQ(f["grids"].size(), 5u);
+    ASSERT_EQ(f["grids"].size(), 4u); // density and 3 levels: the gradient is stored on request only
     for (const auto& g : f["grids"]) {
         const std::string line = "active " + std::to_string(g["active_voxels"].get<uint64_t>()) + " voxels, " +
                                  std::to_string(g["leaves"].get<uint64_t>()) + " leaves";
         EXPECT_NE(text.find(line), std::string::npos) << line;
         EXPECT_NE(text.find(g["name"].get<std::string>() + "  " + g["value_type"].get<std::string>()), std::string::npos);
     }
-    EXPECT_TRUE(f["grids"][2]["lengths"]["max"].get<double>() <= 1.0 + 1e-6);
+    // unit normals, stored in half precision: each component within 2^-11 relative
+    EXPECT_TRUE(f["grids"][2]["lengths"]["max"].get<double>() <= 1.0 + 1e-3);
+    EXPECT_TRUE(f["grids"][2]["half_on_disk"].get<bool>());
 }
 
 TEST(InspectCli, SlicesAreDrawn)

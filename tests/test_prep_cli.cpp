@@ -67,9 +67,10 @@ TEST(PrepCli, EveryFormatMakesAStackThatVdbPrintReads)
         EXPECT_NE(log.find("normal level"), std::string::npos) << log;
         std::string listing;
         ASSERT_EQ(tst::run("vdb_print -l " + out, &listing), 0) << listing;
-        for (const char* grid : {"density", "gradient", "normal_level_0", "normal_level_1", "normal_level_2"})
+        for (const char* grid : {"density", "normal_level_0", "normal_level_1", "normal_level_2"})
             EXPECT_NE(listing.find(grid), std::string::npos) << c.input << ": " << grid;
-        EXPECT_NE(listing.find("exshade_format_version: 1"), std::string::npos) << listing;
+        EXPECT_EQ(listing.find("gradient"), std::string::npos) << c.input << ": the gradient is stored on request only";
+        EXPECT_NE(listing.find("exshade_format_version: 2"), std::string::npos) << listing;
     }
 }
 

@@ -120,7 +120,7 @@ TEST(NormalPack, EveryRecordHoldsEachLevelsValueAtItsVoxel)
         levels.push_back(g);
     }
     for (int count : {1, 3, 4}) {
-        const auto pack = render::buildNormalPack(levels, count);
+        const auto pack = render::buildNormalPack(*levels[0], levels, count);
         ASSERT_EQ(pack.levels, count);
         ASSERT_EQ(pack.voxels, levels[0]->activeVoxelCount());
         std::set<int32_t> seen;
@@ -176,7 +176,7 @@ TEST(NormalPack, ItsTrilinearSampleOfAnyLevelCountIsEachLevelsOwn)
                     if ((i * 5 + j * 3 + k) % 7 != 0) acc.setValue(Coord(i, j, k), Vec3s(v(rng), v(rng), v(rng)));
         levels.push_back(g);
     }
-    const auto pack = render::buildNormalPack(levels, 8);
+    const auto pack = render::buildNormalPack(*levels[0], levels, 8);
     std::vector<render::Trilinear<Vec3SGrid>> trees;
     for (const auto& g : levels) trees.emplace_back(*g);
     std::vector<Vec3s> points;
@@ -322,7 +322,7 @@ TEST(NormalPack, BrickIndicesReadTheSameRecordsAsTheTree)
     render::DensityBricks::Collector blocks(size_t(1) << 30);
     const auto occ = render::buildOccupancy(*d, thresholdTable(0.3), blocks.sink());
     const render::DensityBricks bricks = blocks.finish();
-    auto pack = render::buildNormalPack(levels, 3);
+    auto pack = render::buildNormalPack(*levels[0], levels, 3);
     render::attachBricks(pack, bricks);
     ASSERT_EQ(pack.bricks, bricks.count());
     render::PackedTrilinear hinted(pack), plain(pack);

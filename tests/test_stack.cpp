@@ -21,6 +21,8 @@ namespace {
 stack::PrepResult prep(const io::Volume& v, stack::Filter f, int levels = 4)
 {
     stack::PrepOptions o;
+    o.fullResolution = true; // the levels compared voxel by voxel; the compact layout has its own tests
+    o.keepGradient = true;
     o.smooth.filter = f;
     o.smooth.levels = levels;
     return stack::prepare(v, o);

@@ -1,4 +1,6 @@
 #include "stack/inspect.h"
+#include "stack/coarsen.h"
+#include <openvdb/tools/Interpolation.h>
 #include "common/error.h"
 #include "io/vdb_file.h"
 #include "stack/stack_file.h"
@@ -105,6 +107,7 @@ GridFacts gridFacts(const GridBase::Ptr& g, std::map<std::string, Vec3SGrid::Ptr
     f.indexBox = g->evalActiveVoxelBoundingBox();
     f.activeVoxels = g->activeVoxelCount();
     f.memory = g->memUsage();
+    f.savedAsHalf = g->saveFloatAsHalf();
     for (auto m = g->beginMeta(); m != g->endMeta(); ++m) f.metadata[m->first] = metaText(*m->second);
     if (!f.indexBox.empty()) {
         const BBoxd wb = g->transform().indexToWorld(f.indexBox);
@@ -131,10 +134,13 @@ GridFacts gridFacts(const GridBase::Ptr& g, std::map<std::string, Vec3SGrid::Ptr
 std::optional<double> meanAngle(const Vec3SGrid& prev, const Vec3SGrid& self)
 {
     auto acc = prev.getConstAccessor();
+    const bool sameGrid = prev.transform() == self.transform(); // else a coarser level: prev read where self's voxel is
     double sum = 0;
     uint64_t n = 0;
     for (auto it = self.cbeginValueOn(); it; ++it) {
-        const Vec3s a = *it, b = acc.getValue(it.getCoord());
+        const Vec3s a = *it;
+        const Vec3s b = sameGrid ? acc.getValue(it.getCoord())
+                                 : tools::BoxSampler::sample(acc, prev.worldToIndex(self.indexToWorld(it.getCoord())));
         const double la = a.length(), lb = b.length();
         if (!(la > 0.5 && lb > 0.5)) continue;
         sum += std::acos(std::clamp(double(a.dot(b)) / (la * lb), -1.0, 1.0)) * 180.0 / M_PI;
@@ -176,6 +182,11 @@ FileFacts describeFile(const std::string& path)
     std::map<std::string, Vec3SGrid::Ptr> levels;
     for (const auto& g : *grids) facts.grids.push_back(gridFacts(g, levels));
     levelAngles(facts.grids, levels);
+    const GridFacts* density = nullptr;
+    for (const auto& g : facts.grids)
+        if (g.name == "density") density = &g;
+    for (auto& g : facts.grids)
+        if (density && density->transform && g.transform) g.coarsening = levelFactor(*g.transform, *density->transform);
     return facts;
 }
 
@@ -187,8 +198,8 @@ std::vector<std::string> checkStack(const FileFacts& facts, double tolerance)
         return problems;
     }
     const int version = std::atoi(facts.metadata.at("exshade_format_version").c_str());
-    if (version != kFormatVersion)
-        problems.push_back("format version " + std::to_string(version) + " is not known (this exshade reads " +
+    if (version != kFormatVersion && version != 1)
+        problems.push_back("format version " + std::to_string(version) + " is not known (this exshade reads 1 and " +
                            std::to_string(kFormatVersion) + ")");
     auto find = [&](const std::string& name) -> const GridFacts* {
         for (const auto& g : facts.grids)
@@ -215,7 +226,10 @@ std::vector<std::string> checkStack(const FileFacts& facts, double tolerance)
     else if (levels > listed)
         problems.push_back("exshade_levels is " + std::to_string(levels) + ", but the file holds only " +
                            std::to_string(facts.grids.size()) + " grids");
-    std::vector<std::string> vectorGrids{"gradient"};
+    // the gradient: always in format 1, on request (prep --gradient) in format 2
+    const bool version1 = version == 1;
+    std::vector<std::string> vectorGrids;
+    if (version1 || find("gradient")) vectorGrids.push_back("gradient");
     for (int i = 0; i < listed; ++i) vectorGrids.push_back("normal_level_" + std::to_string(i));
     const auto dxf = density ? density->transform : nullptr;
     for (const auto& name : vectorGrids) {
@@ -225,7 +239,11 @@ std::vector<std::string> checkStack(const FileFacts& facts, double tolerance)
         if (g->nanCount || g->infCount)
             problems.push_back("grid '" + name + "' holds " + std::to_string(g->nanCount) + " NaN and " +
                                std::to_string(g->infCount) + " Inf vectors");
-        if (dxf && g->transform && !(*g->transform == *dxf)) problems.push_back("grid '" + name + "' has a transform other than the density's");
+        // levels 1.. may be on a power-of-two coarsening of the density's grid (format 2)
+        const bool mayBeCoarse = !version1 && name != "gradient" && name != "normal_level_0";
+        if (dxf && g->transform && !(*g->transform == *dxf) && !(mayBeCoarse && levelFactor(*g->transform, *dxf) > 1))
+            problems.push_back("grid '" + name + "' has a transform other than the density's" +
+                               (mayBeCoarse ? " or a power-of-two coarsening of it" : ""));
         if (name != "gradient" && g->activeVoxels > g->zeroVectors &&
             (g->minNonZeroLength < 1.0 - tolerance || g->values.max > 1.0 + tolerance)) {
             std::ostringstream os;

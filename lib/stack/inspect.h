@@ -33,6 +33,10 @@ struct GridFacts {
     double minNonZeroLength = 0; ///< vectors: the shortest non-zero vector (0 when none)
     std::map<std::string, std::string> metadata; ///< all the grid's metadata (as vdb_print -m), as text
     std::optional<double> angleToPrevious;  ///< normal_level_i: mean angle to level i-1, degrees
+    bool savedAsHalf = false;               ///< half precision on disk
+    /// f when the grid is on the density's grid coarsened f times (1: the density's own), 0 when
+    /// on neither or there is no density
+    int coarsening = 0;
 };
 
 struct FileFacts {

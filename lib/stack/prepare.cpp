@@ -2,6 +2,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "io/vdb_file.h"
+#include <Imath/half.h>
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
@@ -16,6 +17,8 @@ void PrepOptions::validate() const
     if (classify.range && !((*classify.range)[0] <= (*classify.range)[1]))
         throw UsageError("--range: LO must not exceed HI");
     const auto& sp = import.spacing;
+    if (!(coarseRatio >= 0.25 && coarseRatio <= 64)) throw UsageError("--coarse-ratio must be in [0.25, 64]");
+    if (!(coarseBound >= 0.0 && coarseBound <= 180.0)) throw UsageError("--coarse-bound must be in [0, 180]");
     if (import.spacingGiven && !(sp[0] * sp[1] * sp[2] >= 3e-15))
         throw UsageError("--spacing: the product of the three spacings must be at least 3e-15 (OpenVDB's scale maps)");
 }
@@ -84,6 +87,16 @@ void fillInfo(StackInfo& in, const io::Volume& volume, const classify::Result& c
     in.half = o.half;
 }
 
+/// Whether every value of `g` (its background, tiles and voxels) is a half exactly.
+bool exactInHalf(const openvdb::FloatGrid& g)
+{
+    const auto exact = [](float v) { return float(half(v)) == v; };
+    if (!exact(g.background())) return false;
+    for (auto it = g.tree().cbeginValueAll(); it; ++it)
+        if (!exact(*it)) return false;
+    return true;
+}
+
 } // namespace
 
 PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
@@ -117,9 +130,20 @@ PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
 
     Stack& s = r.stack;
     s.density = c.density;
-    s.gradient = grad;
+    if (o.keepGradient) s.gradient = grad;
     s.levels = levels;
     fillInfo(s.info, volume, c, o, smooth.scale);
+    if (!o.fullResolution) {
+        // levels 1.. on grids as coarse as their smoothing allows; half normals; a half density
+        // when every value it holds is a half exactly (an 8-bit scan's are)
+        const double maxSpacing = std::max({vs[0], vs[1], vs[2]});
+        for (size_t i = 1; i < s.levels.size(); ++i)
+            s.levels[i] = coarsenWithin(s.levels[i], coarseFactor(s.info.levelSigmas[i], maxSpacing, o.coarseRatio),
+                                        o.coarseBound);
+        s.info.halfNormals = true;
+        s.info.half = s.info.half || exactInHalf(*s.density);
+        lap("coarsen");
+    }
     return r;
 }
 

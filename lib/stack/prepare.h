@@ -6,6 +6,7 @@
 #include "classify/classify.h"
 #include "gradient/gradient.h"
 #include "io/volume.h"
+#include "stack/coarsen.h"
 #include "stack/smooth.h"
 #include "stack/stack_file.h"
 #include <functional>
@@ -19,7 +20,13 @@ struct PrepOptions {
     classify::Options classify;
     gradient::Estimator estimator = gradient::Estimator::BSPLINE; ///< see docs/METHOD.md, section 3
     SmoothOptions smooth;
-    bool half = false;
+    bool half = false;          ///< the density too half precision on disk (else only when that is lossless)
+    /// Every level at the density's resolution and in float, as stacks of format 1 were (else
+    /// levels 1.. on grids coarsened by their sigma, stack/coarsen.h, and the normals half).
+    bool fullResolution = false;
+    double coarseRatio = kCoarseRatio; ///< level i's voxel at most sigma_i / coarseRatio (coarsen.h)
+    double coarseBound = kCoarseBound; ///< and its mean angle error at most this, degrees (coarsenWithin)
+    bool keepGradient = false;  ///< store the gradient grid too (the renderer does not read it)
     int threads = 0;            ///< 0: all cores
     bool progress = false;      ///< draw progress bars on stderr
     void validate() const;

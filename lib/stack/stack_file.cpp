@@ -2,6 +2,7 @@
 #include "common/error.h"
 #include "io/vdb_file.h"
 #include "io/vdb_write.h"
+#include <algorithm>
 #include <cctype>
 #include <openvdb/io/File.h>
 #include <cerrno>
@@ -82,23 +83,24 @@ void writeStack(const std::string& path, const Stack& s)
     meta.insertMeta("exshade_visible_p99", DoubleMetadata(in.p99));
     meta.insertMeta("exshade_up", Vec3DMetadata(Vec3d(in.up[0], in.up[1], in.up[2])));
     meta.insertMeta("exshade_half", BoolMetadata(in.half));
+    meta.insertMeta("exshade_half_normals", BoolMetadata(in.half || in.halfNormals));
     meta.insertMeta("exshade_frame", StringMetadata(in.frame));
     meta.insertMeta("exshade_frame_source", StringMetadata(in.frameSource));
 
     GridCPtrVec grids;
-    auto add = [&](GridBase::Ptr g, const std::string& what, double sigma) {
+    auto add = [&](GridBase::Ptr g, const std::string& what, double sigma, bool half) {
         if (!g) throw Error("writeStack: " + what + " is missing");
-        g->setSaveFloatAsHalf(in.half);
+        g->setSaveFloatAsHalf(half);
         g->insertMeta("exshade_grid", StringMetadata(what));
         if (sigma >= 0) g->insertMeta("exshade_sigma", DoubleMetadata(sigma));
         grids.push_back(g);
     };
-    add(s.density, "density", -1);
-    add(s.gradient, "gradient " + in.estimator, -1);
+    add(s.density, "density", -1, in.half);
+    if (s.gradient) add(s.gradient, "gradient " + in.estimator, -1, in.half); // on request only (prep --gradient)
     for (size_t i = 0; i < s.levels.size(); ++i) {
         s.levels[i]->insertMeta("exshade_filter", StringMetadata(i == 0 ? "none" : in.filter));
         add(s.levels[i], "normal level " + std::to_string(i),
-            i < in.levelSigmas.size() ? in.levelSigmas[i] : 0.0);
+            i < in.levelSigmas.size() ? in.levelSigmas[i] : 0.0, in.half || in.halfNormals);
     }
     io::writeVdbAtomically(path, grids, meta);
 }
@@ -145,10 +147,11 @@ StackInfo readInfo(const std::string& path, const MetaMap& meta)
     StackInfo in;
     const StackInfo defaults;
     in.formatVersion = metaOr<int, Int32Metadata>(meta, "exshade_format_version", 0);
-    if (in.formatVersion != kFormatVersion)
+    // version 1: every grid on the density's transform, the gradient always there
+    if (in.formatVersion != kFormatVersion && in.formatVersion != 1)
         throw FileError(path, "stack format version " + std::to_string(in.formatVersion) +
-                                  " is not supported (this exshade reads version " +
-                                  std::to_string(kFormatVersion) + ")");
+                                  " is not supported (this exshade reads versions 1 and " +
+                                  std::to_string(kFormatVersion) + "; re-make the stack with exshade-prep)");
     in.estimator = metaOr<std::string, StringMetadata>(meta, "exshade_estimator", "");
     in.filter = metaOr<std::string, StringMetadata>(meta, "exshade_filter", "");
     in.scale = metaOr<double, DoubleMetadata>(meta, "exshade_scale", defaults.scale);
@@ -171,6 +174,7 @@ StackInfo readInfo(const std::string& path, const MetaMap& meta)
     in.p50 = metaOr<double, DoubleMetadata>(meta, "exshade_visible_p50", 0);
     in.p99 = metaOr<double, DoubleMetadata>(meta, "exshade_visible_p99", 0);
     in.half = metaOr<bool, BoolMetadata>(meta, "exshade_half", false);
+    in.halfNormals = metaOr<bool, BoolMetadata>(meta, "exshade_half_normals", in.half);
     const Vec3d up = metaOr<Vec3d, Vec3DMetadata>(meta, "exshade_up", Vec3d(0, 1, 0));
     in.up = {up[0], up[1], up[2]};
     // every number the renderer and inspect compute with must be finite (a NaN threshold would
@@ -200,9 +204,7 @@ int levelCount(const std::string& path, const MetaMap& meta, size_t gridCount)
     if (nlevels > kMaxLevels)
         throw FileError(path, "exshade_levels is " + std::to_string(nlevels) + ", more than the " +
                                   std::to_string(kMaxLevels) + " a stack holds");
-    if (size_t(nlevels) + 1 > gridCount)
-        throw FileError(path, "exshade_levels is " + std::to_string(nlevels) + ", but the file holds only " +
-                                  std::to_string(gridCount) + " grids");
+    (void)gridCount;
     return nlevels;
 }
 
@@ -216,13 +218,20 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     const int nlevels = levelCount(path, *meta, contents.summary.grids.size());
 
     std::vector<std::string> names{"density"};
-    if (options.gradient) names.push_back("gradient");
-    for (int i = 0; i < nlevels; ++i) names.push_back("normal_level_" + std::to_string(i));
+    const auto& listed = contents.summary.grids;
+    const bool hasGradient = std::any_of(listed.begin(), listed.end(), [](const auto& g) { return g.name == "gradient"; });
+    const bool readGradient = options.gradient && hasGradient; // a version-2 stack has one on request only
+    if (readGradient) names.push_back("gradient");
+    for (int i = 0; i < nlevels; ++i) {
+        names.push_back("normal_level_" + std::to_string(i));
+        if (std::none_of(listed.begin(), listed.end(), [&](const auto& g) { return g.name == names.back(); }))
+            throw FileError(path, "grid '" + names.back() + "' is missing (exshade_levels is " + std::to_string(nlevels) + ")");
+    }
     const GridPtrVec grids = exshade::io::readVdbGrids(path, names);
     size_t k = 0;
     s.density = GridBase::grid<FloatGrid>(grids[k++]);
     if (!s.density) throw FileError(path, "grid 'density' is not a float grid");
-    if (options.gradient) {
+    if (readGradient) {
         s.gradient = GridBase::grid<Vec3SGrid>(grids[k++]);
         if (!s.gradient) throw FileError(path, "grid 'gradient' is not a Vec3s grid");
     }

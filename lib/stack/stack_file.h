@@ -1,9 +1,13 @@
-// exshade/stack/stack_file.h — the stack file: one .vdb with density, gradient and the normal
-// levels, and exshade_* metadata (see docs/STACK_FORMAT.md).
+// exshade/stack/stack_file.h — the stack file: one .vdb with the density, the normal levels (each
+// on the density's grid or a power-of-two coarsening of it, stack/coarsen.h), the gradient when
+// asked for, and exshade_* metadata (see docs/STACK_FORMAT.md).
 // Contract: writeStack writes to a temporary file beside `path` and renames it, so a failure leaves
-// no partial file; grids are Blosc-compressed (zip where Blosc is absent), and half precision on disk
-// when `half`. readStack checks that every level named by the metadata is present and of the right
-// type, and throws FileError naming the file and the missing or wrong grid.
+// no partial file; grids are Blosc-compressed (zip where Blosc is absent); the normals are half
+// precision on disk when `halfNormals` or `half`, the density (and gradient) when `half`.
+// readStack reads format versions 1 (every grid on the density's transform, a gradient always)
+// and 2, checks that every level named by the metadata is present and of the right type, and
+// throws FileError naming the file and the missing or wrong grid; the gradient is read when asked
+// for and present.
 #pragma once
 #include "stack/smooth.h"
 #include <openvdb/openvdb.h>
@@ -14,7 +18,7 @@
 
 namespace exshade::stack {
 
-inline constexpr int kFormatVersion = 1;
+inline constexpr int kFormatVersion = 2;
 
 /// What the stack's metadata says about how it was made.
 struct StackInfo {
@@ -33,12 +37,13 @@ struct StackInfo {
     std::array<double, 3> up{0.0, 1.0, 0.0};   ///< world "up" for the default camera
     std::string frame = "none";        ///< the world frame: "RAS" (anatomical) or "none" (docs/FRAMES.md)
     std::string frameSource;           ///< where the transform came from (sform, qform, ...)
-    bool half = false;
+    bool half = false;        ///< the density (and gradient) half precision on disk
+    bool halfNormals = false; ///< the normal levels half precision on disk
 };
 
 struct Stack {
     openvdb::FloatGrid::Ptr density;
-    openvdb::Vec3SGrid::Ptr gradient;
+    openvdb::Vec3SGrid::Ptr gradient; ///< null unless prep kept it (--gradient) and it was read
     std::vector<openvdb::Vec3SGrid::Ptr> levels;
     StackInfo info;
 };

@@ -11,9 +11,12 @@
 
 namespace exshade::tst {
 
+/// A stack of `v` with every level at full resolution (as the tests compare levels voxel by
+/// voxel; test_stack's compact-stack tests cover the coarsened layout).
 inline stack::Stack prepStack(const io::Volume& v, int levels = 4, stack::Filter f = stack::Filter::Gaussian)
 {
     stack::PrepOptions o;
+    o.fullResolution = true;
     o.smooth.levels = levels;
     o.smooth.filter = f;
     return stack::prepare(v, o).stack;

@@ -75,6 +75,7 @@ json factsJson(const stack::FileFacts& f)
                   {"world_bbox", {{g.worldMin[0], g.worldMin[1], g.worldMin[2]}, {g.worldMax[0], g.worldMax[1], g.worldMax[2]}}},
                   {"active_voxels", g.activeVoxels}, {"leaves", g.leaves}, {"tiles", g.tiles},
                   {"memory_bytes", g.memory}, {"dense_bytes", g.denseBytes},
+                  {"coarsening", g.coarsening}, {"half_on_disk", g.savedAsHalf},
                   {"bytes_per_active_voxel", g.activeVoxels ? double(g.memory) / double(g.activeVoxels) : 0.0},
                   {"metadata", g.metadata}};
         if (g.isScalar) j["values"] = statsJson(g.values);
@@ -118,7 +119,9 @@ void printFacts(const stack::FileFacts& f, bool histogram)
     for (const auto& g : f.grids) {
         std::printf("  %s  %s  class %s", g.name.c_str(), g.valueType.c_str(), g.gridClass.c_str());
         if (g.isVector) std::printf("  vector type %s", g.vectorType.c_str());
-        std::printf("\n    voxel size %g x %g x %g\n", g.voxelSize[0], g.voxelSize[1], g.voxelSize[2]);
+        std::printf("\n    voxel size %g x %g x %g", g.voxelSize[0], g.voxelSize[1], g.voxelSize[2]);
+        if (g.coarsening > 1) std::printf(" (the density's grid, %dx coarser)", g.coarsening);
+        std::printf("%s\n", g.savedAsHalf ? "; half precision on disk" : "");
         if (!g.indexBox.empty())
             std::printf("    index bbox [%d,%d,%d]..[%d,%d,%d]  world bbox [%g,%g,%g]..[%g,%g,%g]\n", g.indexBox.min()[0],
                         g.indexBox.min()[1], g.indexBox.min()[2], g.indexBox.max()[0], g.indexBox.max()[1], g.indexBox.max()[2],

@@ -91,7 +91,15 @@ cli::CommandLine commandLine(Cli& c)
 
     cl.section("output");
     cl.text("-o,--output", "FILE", "the stack to write (required)", c.output);
-    cl.flag("--half", "store grids in half precision", c.prep.half);
+    cl.flag("--half", "store the density in half precision too (the normals are half, and so is the density when "
+                      "that is lossless, unless --full-resolution)", c.prep.half);
+    cl.flag("--full-resolution", "every normal level at the density's resolution and in float (format 1's layout; "
+                                 "else level i is stored on a grid as coarse as its sigma allows, docs/STACK_FORMAT.md)",
+            c.prep.fullResolution);
+    cl.number("--coarse-ratio", "R", "level i's voxel at most sigma_i / R", c.prep.coarseRatio, 0.25, 64);
+    cl.number("--coarse-bound", "DEG", "and the coarsened level's mean angle to the full-resolution one at most DEG "
+                                       "(else a finer grid)", c.prep.coarseBound, 0, 180);
+    cl.flag("--gradient", "store the gradient grid too (the renderer does not read it)", c.prep.keepGradient);
     cl.number("--threads", "N", "worker threads, 0 = all cores", c.prep.threads, 0, 1024);
     cl.flag("--verbose", "print each stage's time and the peak memory", c.verbose);
     cl.flag("--quiet", "print nothing but errors", c.quiet);
@@ -154,10 +162,14 @@ int run(const Cli& cli)
                     int(s.levels.size()), s.info.filter.c_str());
         for (double sg : s.info.levelSigmas) std::printf(" %.2f", sg);
         std::printf(" (world units)\n");
-        std::printf("  file           %s, %.1f bytes per stored normal voxel%s\n", formatBytes(bytes).c_str(),
-                    active > 0 ? bytes / active : 0.0, cli.prep.half ? " (half)" : "");
+        std::printf("  levels         on grids");
+        for (const auto& l : s.levels) std::printf(" %dx", stack::levelFactor(l->transform(), s.density->transform()));
+        std::printf(" coarser than the density's; normals %s, density %s on disk\n", s.info.halfNormals || s.info.half ? "half" : "float",
+                    s.info.half ? "half" : "float");
+        std::printf("  file           %s, %.1f bytes per stored normal voxel\n", formatBytes(bytes).c_str(),
+                    active > 0 ? bytes / active : 0.0);
         if (cli.verbose) {
-            double mem = double(s.density->memUsage()) + double(s.gradient->memUsage());
+            double mem = double(s.density->memUsage()) + (s.gradient ? double(s.gradient->memUsage()) : 0.0);
             for (const auto& l : s.levels) mem += double(l->memUsage());
             const double dactive = double(s.density->activeVoxelCount());
             std::printf("  in memory      %s in grids, %.1f bytes per stored density voxel\n", formatBytes(mem).c_str(), mem / dactive);

@@ -6,16 +6,26 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include "common/error.h"
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tree/LeafManager.h>
+#include "stack/coarsen.h"
 
 namespace exshade::render {
 
 using namespace openvdb;
 
-NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count, int firstLevel)
+NormalPack buildNormalPack(const Vec3SGrid& topology, const std::vector<Vec3SGrid::Ptr>& levels, int count, int firstLevel)
 {
     if (count < 1 || count > 8 || size_t(count) > levels.size()) throw Error("internal: buildNormalPack: bad level count");
-    const auto& l0 = *levels[0];
+    const auto& l0 = topology;
+    // a level on a coarser grid (stack/coarsen.h) is read by trilinear interpolation at each
+    // voxel's position in its index space: (ijk - o) / f
+    std::vector<int> factor(size_t(count), 1);
+    for (int l = 0; l < count; ++l) {
+        factor[size_t(l)] = stack::levelFactor(levels[size_t(l)]->transform(), l0.transform());
+        if (factor[size_t(l)] == 0) throw Error("stack level '" + levels[size_t(l)]->getName() +
+                                                "' is on a grid that is neither the density's nor a coarsening of it");
+    }
     NormalPack pack;
     pack.levels = count;
     pack.firstLevel = firstLevel;
@@ -41,6 +51,7 @@ NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count,
         std::vector<Vec3SGrid::ConstAccessor> accs;
         for (int l = 0; l < count; ++l) {
             accs.push_back(levels[size_t(l)]->getConstAccessor());
+            if (factor[size_t(l)] != 1) continue;
             if (const auto* s = accs.back().probeConstLeaf(leaf.origin())) src[l] = s->buffer().data();
         }
         int32_t next = int32_t(start[li]);
@@ -48,7 +59,15 @@ NormalPack buildNormalPack(const std::vector<Vec3SGrid::Ptr>& levels, int count,
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const Index i = it.pos();
             Vec3s* r = pack.records.get() + size_t(next) * size_t(count);
-            for (int l = 0; l < count; ++l) r[l] = src[l] ? src[l][i] : accs[size_t(l)].getValue(it.getCoord());
+            for (int l = 0; l < count; ++l) {
+                const int f = factor[size_t(l)];
+                if (f == 1) {
+                    r[l] = src[l] ? src[l][i] : accs[size_t(l)].getValue(it.getCoord());
+                } else {
+                    const Vec3d p = (it.getCoord().asVec3d() - Vec3d(0.5 * (f - 1))) / double(f);
+                    r[l] = tools::BoxSampler::sample(accs[size_t(l)], p);
+                }
+            }
             it.setValue(next++);
         }
     });

@@ -35,9 +35,12 @@ struct NormalPack {
     size_t bricks = 0;
 };
 
-/// Packs levels[0 .. count) (count <= levels.size(), >= 1); firstLevel is recorded as given
-/// (the stack level that levels[0] is).
-NormalPack buildNormalPack(const std::vector<openvdb::Vec3SGrid::Ptr>& levels, int count, int firstLevel = 0);
+/// Packs levels[0 .. count) (count <= levels.size(), >= 1) on the active voxels of `topology`
+/// (the stack's level 0, on the density's grid); a level on a coarser grid (stack/coarsen.h) is
+/// interpolated (trilinear) at each voxel. firstLevel is recorded as given (the stack level that
+/// levels[0] is).
+NormalPack buildNormalPack(const openvdb::Vec3SGrid& topology, const std::vector<openvdb::Vec3SGrid::Ptr>& levels,
+                           int count, int firstLevel = 0);
 
 /// Fills pack.brickIndices for every brick of `bricks` (built for the same density's occupancy).
 void attachBricks(NormalPack& pack, const DensityBricks& bricks);

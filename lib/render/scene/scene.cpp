@@ -1,4 +1,5 @@
 #include "render/scene/scene.h"
+#include "stack/coarsen.h"
 #include "common/error.h"
 #include "render/scene/occupancy.h"
 #include <algorithm>
@@ -41,9 +42,12 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
     const stack::Stack& s = *mStack;
     options.validateFor(s);
     const FloatGrid& d = *s.density;
-    for (const auto& l : s.levels)
-        if (!(l->transform() == d.transform()))
-            throw Error("stack level '" + l->getName() + "' has a transform other than the density's");
+    for (size_t i = 0; i < s.levels.size(); ++i) { // level 0 on the density's grid, the others on it or coarser
+        const int f = stack::levelFactor(s.levels[i]->transform(), d.transform());
+        if (f == 0 || (i == 0 && f != 1))
+            throw Error("stack level '" + s.levels[i]->getName() + "' has a transform other than the density's" +
+                        (i == 0 ? "" : " or a power-of-two coarsening of it"));
+    }
     const Vec3d vs = d.voxelSize();
     mStepWorld = options.step * std::min({vs[0], vs[1], vs[2]});
     frameBounds();
@@ -123,10 +127,10 @@ void Scene::buildNormals()
 {
     const stack::Stack& s = *mStack;
     if (mOptions.model == shading::Model::Exaggerated) {
-        mPack = buildNormalPack(s.levels, mOptions.levelsIn(s));
+        mPack = buildNormalPack(*s.levels[0], s.levels, mOptions.levelsIn(s));
         attachBricks(mPack, mBricks); // the record indices of each brick's cells, for the skipping walk
     } else if (mOptions.model != shading::Model::None && size_t(mOptions.level) < s.levels.size()) {
-        mPack = buildNormalPack({s.levels[size_t(mOptions.level)]}, 1, mOptions.level);
+        mPack = buildNormalPack(*s.levels[0], {s.levels[size_t(mOptions.level)]}, 1, mOptions.level);
         attachBricks(mPack, mBricks);
     }
 }
