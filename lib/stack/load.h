@@ -3,7 +3,7 @@
 // Contract: a stack (stack::isStackFile) is read without its gradient grid (shading reads the
 // normal levels); `grid` (exshade-render's --grid) applies to a plain .vdb only, and is a
 // UsageError for a stack. Any other file is imported (io::importVolume, its float grid `grid`,
-// else the first) and prepared with the default PrepOptions, after a note on stderr that names
+// else the first) and prepared with the default PrepOptions at full resolution (nothing is written), after a note on stderr that names
 // exshade-render and the file, unless `quiet`. Throws what readStack, importVolume and prepare
 // throw.
 #pragma once
