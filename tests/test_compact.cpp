@@ -46,6 +46,20 @@ render::Image draw(const stack::Stack& s, shading::Model model, double azimuth)
     return render::render(scene, render::cameraFor(scene, co), ro);
 }
 
+/// `src` as `dst` (the same grids) with exshade_format_version `version`.
+void withVersion(const std::string& src, const std::string& dst, int version)
+{
+    openvdb::io::File f(src);
+    f.open(false);
+    auto grids = f.getGrids();
+    auto meta = f.getMetadata();
+    f.close();
+    meta->removeMeta("exshade_format_version");
+    meta->insertMeta("exshade_format_version", openvdb::Int32Metadata(version));
+    openvdb::io::File out(dst);
+    out.write(*grids, *meta);
+}
+
 long fileSize(const std::string& p)
 {
     struct stat sb;
@@ -154,33 +168,13 @@ TEST(CompactStack, AFormat1StackStillReadsAndRendersTheSame)
     auto grad = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
     grad->setName("gradient");
     tst::rewriteVdb(dir + "/v2.vdb", dir + "/v1.vdb", [&](openvdb::GridPtrVec& grids) { grids.push_back(grad); });
-    {
-        openvdb::io::File f(dir + "/v1.vdb");
-        f.open(false);
-        auto grids = f.getGrids();
-        auto meta = f.getMetadata();
-        f.close();
-        meta->removeMeta("exshade_format_version");
-        meta->insertMeta("exshade_format_version", openvdb::Int32Metadata(1));
-        openvdb::io::File out(dir + "/v1.vdb");
-        out.write(*grids, *meta);
-    }
+    withVersion(dir + "/v1.vdb", dir + "/v1.vdb", 1);
     const auto v1 = stack::readStack(dir + "/v1.vdb"), v2 = stack::readStack(dir + "/v2.vdb");
     EXPECT_EQ(v1.info.formatVersion, 1);
     EXPECT_TRUE(v1.gradient);
     EXPECT_EQ(draw(v1, shading::Model::Exaggerated, 30.0).rgba, draw(v2, shading::Model::Exaggerated, 30.0).rgba);
     // a version this exshade does not know is refused with what to do
-    {
-        openvdb::io::File f(dir + "/v2.vdb");
-        f.open(false);
-        auto grids = f.getGrids();
-        auto meta = f.getMetadata();
-        f.close();
-        meta->removeMeta("exshade_format_version");
-        meta->insertMeta("exshade_format_version", openvdb::Int32Metadata(3));
-        openvdb::io::File out(dir + "/v3.vdb");
-        out.write(*grids, *meta);
-    }
+    withVersion(dir + "/v2.vdb", dir + "/v3.vdb", 3);
     try {
         stack::readStack(dir + "/v3.vdb");
         FAIL() << "no error";
