@@ -37,10 +37,10 @@ int levelFactor(const math::Transform& level, const math::Transform& fine)
     for (int f = 2; f <= 64; f *= 2) {
         const double o = 0.5 * (f - 1.0);
         bool same = true;
-        for (int c = 0; c < 4 && same; ++c) { // the origin and the three unit steps
+        for (int c = 0; c < 4 && same; ++c) { // the origin and the three unit steps, in fine index units
             const Vec3d j(c == 1, c == 2, c == 3);
-            const Vec3d a = level.indexToWorld(j), b = fine.indexToWorld(j * double(f) + Vec3d(o));
-            same = (a - b).length() <= 1e-9 * std::max(1.0, b.length());
+            const Vec3d a = fine.worldToIndex(level.indexToWorld(j)), b = j * double(f) + Vec3d(o);
+            same = (a - b).length() <= 1e-6 * std::max(1.0, b.length());
         }
         if (same) return f;
     }
@@ -115,9 +115,10 @@ Vec3SGrid::Ptr coarsenWithin(const Vec3SGrid::Ptr& level, int maxFactor, double 
         auto c = coarsen(level, f);
         const double mean = coarseningError(*level, *c, f).mean;
         if (mean <= boundDegrees) return c;
-        // halving the factor has at most about halved the error (measured on Colin27, the CT
-        // head, a sphere and a torus): over twice the bound, no finer factor meets it either
-        if (mean > 2.0 * boundDegrees) break;
+        // halving the factor at most about quarters the error (a smooth field's error goes as
+        // f^2; Colin27's, the CT head's, dominated by folds and noise, nearly as f): over four
+        // times the bound, no finer factor meets it either
+        if (mean > 4.0 * boundDegrees) break;
     }
     return level;
 }
@@ -145,7 +146,7 @@ CoarseningError coarseningError(const Vec3SGrid& fine, const Vec3SGrid& coarse, 
     double sum = 0.0;
     for (float v : all) sum += v;
     e.mean = sum / double(all.size());
-    const size_t k = std::min(all.size() - 1, size_t(0.99 * double(all.size())));
+    const size_t k = std::min(all.size() - 1, size_t(std::ceil(0.99 * double(all.size()))) - 1); // nearest rank
     std::nth_element(all.begin(), all.begin() + std::ptrdiff_t(k), all.end());
     e.p99 = all[k];
     return e;

@@ -43,7 +43,7 @@ inline constexpr double kCoarseBound = 1.5;
 
 /// `level` coarsened by the largest factor, at most `maxFactor` (a power of two), whose mean angle
 /// error is at most `boundDegrees`; `level` itself when no factor of 2 or more is (the search
-/// stops at a factor whose error is over twice the bound).
+/// stops at a factor whose error is over four times the bound).
 openvdb::Vec3SGrid::Ptr coarsenWithin(const openvdb::Vec3SGrid::Ptr& level, int maxFactor, double boundDegrees);
 
 /// The factor f when `level` is `fine` coarsened f times (1 when they are equal), else 0.

@@ -135,6 +135,9 @@ std::optional<double> meanAngle(const Vec3SGrid& prev, const Vec3SGrid& self)
 {
     auto acc = prev.getConstAccessor();
     const bool sameGrid = prev.transform() == self.transform(); // else a coarser level: prev read where self's voxel is
+    // only between grids a stack relates (a hostile transform could put the reads beyond int range)
+    if (!sameGrid && levelFactor(self.transform(), prev.transform()) < 2 && levelFactor(prev.transform(), self.transform()) < 2)
+        return std::nullopt;
     double sum = 0;
     uint64_t n = 0;
     for (auto it = self.cbeginValueOn(); it; ++it) {

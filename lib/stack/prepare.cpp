@@ -141,7 +141,8 @@ PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
             s.levels[i] = coarsenWithin(s.levels[i], coarseFactor(s.info.levelSigmas[i], maxSpacing, o.coarseRatio),
                                         o.coarseBound);
         s.info.halfNormals = true;
-        s.info.half = s.info.half || exactInHalf(*s.density);
+        // (not with the gradient kept: it would be halved with the density, and lose)
+        s.info.half = s.info.half || (!o.keepGradient && exactInHalf(*s.density));
         lap("coarsen");
     }
     return r;

@@ -195,16 +195,14 @@ StackInfo readInfo(const std::string& path, const MetaMap& meta)
     return in;
 }
 
-/// exshade_levels: at least 1, at most kMaxLevels, and no more than the file's `gridCount` grids
-/// hold besides the density.
-int levelCount(const std::string& path, const MetaMap& meta, size_t gridCount)
+/// exshade_levels: at least 1, at most kMaxLevels (each level's grid is then looked for by name).
+int levelCount(const std::string& path, const MetaMap& meta)
 {
     const int nlevels = metaOr<int, Int32Metadata>(meta, "exshade_levels", 0);
     if (nlevels < 1) throw FileError(path, "exshade_levels is missing or < 1");
     if (nlevels > kMaxLevels)
         throw FileError(path, "exshade_levels is " + std::to_string(nlevels) + ", more than the " +
                                   std::to_string(kMaxLevels) + " a stack holds");
-    (void)gridCount;
     return nlevels;
 }
 
@@ -215,11 +213,13 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     if (!meta || !(*meta)["exshade_format_version"]) return std::nullopt;
     Stack s;
     s.info = readInfo(path, *meta);
-    const int nlevels = levelCount(path, *meta, contents.summary.grids.size());
+    const int nlevels = levelCount(path, *meta);
 
     std::vector<std::string> names{"density"};
     const auto& listed = contents.summary.grids;
     const bool hasGradient = std::any_of(listed.begin(), listed.end(), [](const auto& g) { return g.name == "gradient"; });
+    if (options.gradient && !hasGradient && s.info.formatVersion == 1)
+        throw FileError(path, "grid 'gradient' is missing (a format-1 stack always holds one)");
     const bool readGradient = options.gradient && hasGradient; // a version-2 stack has one on request only
     if (readGradient) names.push_back("gradient");
     for (int i = 0; i < nlevels; ++i) {

@@ -163,10 +163,11 @@ HttpServer::~HttpServer() = default;
 
 int HttpServer::bind()
 {
+    const int asked = mOptions.port;
     const bool ok = mOptions.port == 0 ? (mOptions.port = mServer->bind_to_any_port(mOptions.host)) > 0
                                        : mServer->bind_to_port(mOptions.host, mOptions.port);
     if (!ok)
-        throw UsageError("--port " + std::to_string(mOptions.port) + " --host " + mOptions.host +
+        throw UsageError("--port " + std::to_string(asked) + " --host " + mOptions.host +
                          ": cannot listen there (in use, or not an address of this machine); --port 0 takes any free port");
     return mOptions.port;
 }
@@ -178,9 +179,11 @@ void HttpServer::stop() { mServer->stop(); }
 std::string HttpServer::url() const
 {
     const std::string& h = mOptions.host;
-    const std::string name = h == "127.0.0.1" || h == "0.0.0.0" || h == "::" || mOptions.allowHosts.empty()
-                                 ? (h == "::1" ? "[::1]" : "127.0.0.1")
-                                 : mOptions.allowHosts.front();
+    // the name bound when it is a loopback one (localhost may resolve to ::1 first)
+    const std::string name = h == "localhost" ? "localhost"
+                             : h == "::1"     ? "[::1]"
+                             : h == "127.0.0.1" || mOptions.allowHosts.empty() ? "127.0.0.1"
+                                                                                 : mOptions.allowHosts.front();
     return "http://" + name + ":" + std::to_string(mOptions.port) + "/?token=" + mOptions.token;
 }
 
@@ -208,6 +211,16 @@ void HttpServer::routes()
         if (req.has_header("Origin") && lower(req.get_header_value("Origin")) != "http://" + lower(host)) {
             sendText(res, 403, "forbidden: Origin '" + req.get_header_value("Origin") + "' is not this server");
             return httplib::Server::HandlerResponse::Handled;
+        }
+        // a browser says where a request comes from: a page of another local port is "same-site"
+        // (SameSite ignores ports) and would carry the cookie; only this page's requests and ones
+        // the user typed ("none") are served
+        if (req.has_header("Sec-Fetch-Site")) {
+            const std::string site = lower(req.get_header_value("Sec-Fetch-Site"));
+            if (site != "same-origin" && site != "none") {
+                sendText(res, 403, "forbidden: a request from another site (Sec-Fetch-Site: " + site + ")");
+                return httplib::Server::HandlerResponse::Handled;
+            }
         }
         const std::string given = req.has_param("token")
                                       ? req.get_param_value("token")

@@ -2,8 +2,8 @@
 // command line.
 // Contract: every NAME=VALUE of the query but the viewer's own (token, stack, format, stream, x,
 // y) is exshade-render's option --NAME: a flag takes 1 (on) or 0 (off), any other option its
-// value. They are appended, in the order given (a repeated name: the last wins, as on the command
-// line), to "exshade-render STACK -o view.exr --preview view.png" and parsed by exshade-render's own parser (tools/exshade-render/render_tool.h), so a
+// value. They are appended, in the order of their names (the server's query map sorts them; a
+// repeated name: the last wins, as on the command line), to "exshade-render STACK -o view.exr --preview view.png" and parsed by exshade-render's own parser (tools/exshade-render/render_tool.h), so a
 // bad value is the command line's UsageError, and the arguments are the command line that
 // reproduces the request's image. Options that name files or processes (forbiddenOptions()) and a
 // --tf that is not a preset (it would be a file) are UsageErrors, as is an image of more than

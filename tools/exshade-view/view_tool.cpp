@@ -96,10 +96,14 @@ int run(const Cli& cli)
     const size_t n = service.stacks().size();
     std::printf("exshade-view: serving %zu stack%s at %s\n", n, n == 1 ? "" : "s", server.url().c_str());
     std::fflush(stdout);
-    const bool ok = server.listen();
+    const bool ok = server.listen(); // returns once the signal thread stopped it, which then ends the process
     service.stop();
-    if (!ok) throw Error("exshade-view: the server stopped on an error");
-    std::fprintf(stderr, "exshade-view: stopped\n");
+    if (!ok) { // not thrown: the signal thread still refers to what run() holds
+        std::fprintf(stderr, "exshade-view: error: the server stopped on an error\n");
+        std::fflush(stderr);
+        std::_Exit(1);
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(5)); // the signal thread ends the process
     exitDone();
 }
 

@@ -130,7 +130,10 @@ void Scene::buildNormals()
         mPack = buildNormalPack(*s.levels[0], s.levels, mOptions.levelsIn(s));
         attachBricks(mPack, mBricks); // the record indices of each brick's cells, for the skipping walk
     } else if (mOptions.model != shading::Model::None && size_t(mOptions.level) < s.levels.size()) {
-        mPack = buildNormalPack(*s.levels[0], {s.levels[size_t(mOptions.level)]}, 1, mOptions.level);
+        const auto& level = s.levels[size_t(mOptions.level)];
+        // on its own active set when it is on the density's grid (a coarse level: level 0's)
+        const bool fine = stack::levelFactor(level->transform(), s.density->transform()) == 1;
+        mPack = buildNormalPack(fine ? *level : *s.levels[0], {level}, 1, mOptions.level);
         attachBricks(mPack, mBricks);
     }
 }

@@ -42,7 +42,8 @@ struct SceneOptions {
 
 class Scene {
 public:
-    /// Throws Error when `stack` is null, a level's transform differs from the density's, or the
+    /// Throws Error when `stack` is null, level 0's transform differs from the density's or another
+    /// level's is neither the density's nor a power-of-two coarsening of it, or the
     /// density has no active voxels; UsageError when the options do not fit the stack.
     Scene(std::shared_ptr<const stack::Stack> stack, const TransferFunction& tf, const SceneOptions& options);
     const stack::Stack& stack() const { return *mStack; }
