@@ -20,7 +20,8 @@ std::optional<glm::dvec3> pick(const Scene& scene, const Camera& camera, double 
     const TransferTable& table = scene.table();
     double transmitted = 1.0, tPrev = 0.0;
     const double target = 1.0 - opacity;
-    for (int64_t k = int64_t(std::ceil(t0 / dt)), kEnd = int64_t(std::floor(t1 / dt)); k <= kEnd; ++k) {
+    const int64_t kFirst = int64_t(std::ceil(t0 / dt)), kEnd = int64_t(std::floor(t1 / dt));
+    for (int64_t k = kFirst; k <= kEnd; ++k) {
         const double t = double(k) * dt;
         const float v = openvdb::tools::BoxSampler::sample(acc, oi + t * di);
         const double a = std::min(1.0, double(table(v)[3]));
@@ -29,7 +30,7 @@ std::optional<glm::dvec3> pick(const Scene& scene, const Camera& camera, double 
             if (next <= target) {
                 // the crossing within the step that ends at t: (1 - a)^f = target / transmitted
                 const double f = a >= 1.0 ? 0.0 : std::log(target / transmitted) / std::log(1.0 - a);
-                const double tc = k == int64_t(std::ceil(t0 / dt)) ? t : tPrev + (t - tPrev) * std::clamp(f, 0.0, 1.0);
+                const double tc = k == kFirst ? t : tPrev + (t - tPrev) * std::clamp(f, 0.0, 1.0);
                 return ray.origin + tc * ray.dir;
             }
             transmitted = next;

@@ -1,7 +1,8 @@
 // exshade/render/pick.h — the point a pixel shows: where its ray's opacity reaches one half.
 // Contract: the ray through image position (px, py) (pixels, y down; pixel centres at +0.5) is
-// sampled as render() samples it (t_k = k dt from the eye, within the density's active index box;
-// trilinear density; the scene's step-corrected transfer table), composited front to back, and the
+// sampled at render()'s spacing (t_k = k dt from the eye, within the density's active index box;
+// trilinear density through OpenVDB's BoxSampler, not the marcher's bricks; the scene's
+// step-corrected transfer table), composited front to back, and the
 // opacity's crossing of `opacity` is placed within its step (where (1 - A) falls to 1 - opacity,
 // the sample's opacity spread evenly over the step). The opacity-weighted mean depth of the depth
 // layer is not used: at an edge it lies in the empty space between a near and a far surface.

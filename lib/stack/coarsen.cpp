@@ -62,8 +62,8 @@ Vec3SGrid::Ptr coarsen(const Vec3SGrid::Ptr& level, int factor)
             auto acc = tree::ValueAccessor<MaskTree>(parts.local());
             for (auto it = leaf.cbeginValueOn(); it; ++it) {
                 const Coord ijk = it.getCoord();
-                Coord c0;
-                for (int a = 0; a < 3; ++a) c0[a] = int(std::floor((double(ijk[a]) - o) / f));
+                const Vec3d q = coarseIndexOf(ijk, factor);
+                const Coord c0(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
                 for (int k = 0; k < 8; ++k) acc.setValueOn(c0.offsetBy(k & 1, (k >> 1) & 1, (k >> 2) & 1));
             }
         });
@@ -125,7 +125,6 @@ Vec3SGrid::Ptr coarsenWithin(const Vec3SGrid::Ptr& level, int maxFactor, double 
 
 CoarseningError coarseningError(const Vec3SGrid& fine, const Vec3SGrid& coarse, int factor)
 {
-    const double f = double(factor), o = 0.5 * (f - 1.0);
     tbb::enumerable_thread_specific<std::vector<float>> parts;
     tree::LeafManager<const Vec3STree> leaves(fine.tree());
     leaves.foreach([&](const Vec3STree::LeafNodeType& leaf, size_t) {
@@ -133,7 +132,7 @@ CoarseningError coarseningError(const Vec3SGrid& fine, const Vec3SGrid& coarse, 
         auto& out = parts.local();
         for (auto it = leaf.cbeginValueOn(); it; ++it) {
             const Vec3s a = *it;
-            const Vec3s b = tools::BoxSampler::sample(acc, (it.getCoord().asVec3d() - Vec3d(o)) / f);
+            const Vec3s b = tools::BoxSampler::sample(acc, coarseIndexOf(it.getCoord(), factor));
             const double la = a.length(), lb = b.length();
             if (!(la > 0.0 && lb > 0.0)) continue;
             out.push_back(float(std::acos(std::clamp(double(a.dot(b)) / (la * lb), -1.0, 1.0)) * 180.0 / M_PI));

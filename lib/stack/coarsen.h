@@ -21,6 +21,13 @@ inline constexpr double kCoarseRatio = 1.0;
 /// 2^k, the largest power of two (at least 1, at most 64) with 2^k * maxSpacing <= sigma / ratio.
 int coarseFactor(double sigma, double maxSpacing, double ratio);
 
+/// Where fine index `ijk` lies in the index space of the grid `factor` times coarser:
+/// (ijk - (factor - 1) / 2) / factor (the one place that relation is written).
+inline openvdb::Vec3d coarseIndexOf(const openvdb::Coord& ijk, int factor)
+{
+    return (ijk.asVec3d() - openvdb::Vec3d(0.5 * (factor - 1))) / double(factor);
+}
+
 /// The transform of a grid `factor` times coarser than `fine` (its voxels tiling the fine ones).
 openvdb::math::Transform::Ptr coarseTransform(const openvdb::math::Transform& fine, int factor);
 

@@ -19,7 +19,7 @@ NormalPack buildNormalPack(const Vec3SGrid& topology, const std::vector<Vec3SGri
     if (count < 1 || count > 8 || size_t(count) > levels.size()) throw Error("internal: buildNormalPack: bad level count");
     const auto& l0 = topology;
     // a level on a coarser grid (stack/coarsen.h) is read by trilinear interpolation at each
-    // voxel's position in its index space: (ijk - o) / f
+    // voxel's position in its index space (stack::coarseIndexOf)
     std::vector<int> factor(size_t(count), 1);
     for (int l = 0; l < count; ++l) {
         factor[size_t(l)] = stack::levelFactor(levels[size_t(l)]->transform(), l0.transform());
@@ -64,8 +64,7 @@ NormalPack buildNormalPack(const Vec3SGrid& topology, const std::vector<Vec3SGri
                 if (f == 1) {
                     r[l] = src[l] ? src[l][i] : accs[size_t(l)].getValue(it.getCoord());
                 } else {
-                    const Vec3d p = (it.getCoord().asVec3d() - Vec3d(0.5 * (f - 1))) / double(f);
-                    r[l] = tools::BoxSampler::sample(accs[size_t(l)], p);
+                    r[l] = tools::BoxSampler::sample(accs[size_t(l)], stack::coarseIndexOf(it.getCoord(), f));
                 }
             }
             it.setValue(next++);
