@@ -38,7 +38,9 @@ figure() { # OUT.png "caption"
     echo "![$1](gallery/$1)"
     echo
     echo '```sh'
-    printf '%s\n' "${CMDS[@]}"
+    printf '%s\n' "${CMDS[@]}" | sed -E \
+      -e 's#^build/bin/exshade-render --quiet out/look/([^ ]+)\.vdb -o out/gallery/[^ ]+\.exr --preview out/gallery/([^ ]+) --res 384,384#render \1 \2#' \
+      -e 's#^build/bin/exshade-prep (--quiet )?([^ ]+) -o out/look/([^ ]+)\.vdb ?#prep \3 \2 #' -e 's# +$##'
     echo "oiiotool ... --mosaic ... -o docs/gallery/$1"
     echo '```'
     echo
@@ -56,8 +58,10 @@ skull-stripped brain and label volume (`insighttoolkit5-examples`) and the analy
 (`exshade-scenes`). Each is rendered at
 384x384 with the default camera, transfer function and light (upper left) unless its caption says
 otherwise, and the panels are joined with OpenImageIO's `oiiotool`. Below each figure, the
-commands that made it (the stacks come from `scripts/look.sh` where they exist). Judge for
-yourself: the look is the product.
+commands that made it (the stacks come from `scripts/look.sh` where they exist), where
+`prep NAME INPUT OPTS` stands for `build/bin/exshade-prep INPUT -o out/look/NAME.vdb OPTS` and
+`render NAME P.png OPTS` for `build/bin/exshade-render out/look/NAME.vdb -o out/gallery/P.exr
+--preview out/gallery/P.png --res 384,384 OPTS`. Judge for yourself: the look is the product.
 
 HEAD
 

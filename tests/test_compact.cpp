@@ -115,6 +115,44 @@ TEST(Coarsen, EveryTrilinearReadOfTheFineSetIsActiveAndASmoothFieldKeepsItsDirec
     }
 }
 
+TEST(Coarsen, EachCoarseValueIsTheTentWeightedMeanOfItsFineNeighbours)
+{
+    // coarsen sums from the fine side (trilinear weights to the 8 coarse voxels around each fine
+    // voxel); here each coarse voxel sums its (2f)^3 fine neighbours directly, with the tent
+    // 1 - |x - c| / f of its centre c = f j + (f - 1) / 2, on a field that turns and has holes
+    auto g = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    std::mt19937 rng(11);
+    std::normal_distribution<float> n(0.0f, 1.0f);
+    for (int x = -13; x < 21; ++x)
+        for (int y = -5; y < 19; ++y)
+            for (int z = 3; z < 30; ++z) {
+                if ((x * 7 + y * 3 + z) % 5 == 0) continue; // inactive holes
+                openvdb::Vec3s v(1.0f + 0.4f * n(rng), 0.3f * n(rng), 0.5f + 0.3f * n(rng));
+                g->tree().setValue(Coord(x, y, z), v / v.length());
+            }
+    for (const int f : {2, 4, 8, 16}) {
+        const auto coarse = stack::coarsen(g, f);
+        auto acc = g->getConstAccessor();
+        size_t checked = 0;
+        for (auto it = coarse->cbeginValueOn(); it; ++it, ++checked) {
+            const Vec3d c = it.getCoord().asVec3d() * double(f) + Vec3d(0.5 * (f - 1));
+            Vec3d sum(0.0);
+            for (int x = int(std::floor(c[0] - f)); x <= int(std::ceil(c[0] + f)); ++x)
+                for (int y = int(std::floor(c[1] - f)); y <= int(std::ceil(c[1] + f)); ++y)
+                    for (int z = int(std::floor(c[2] - f)); z <= int(std::ceil(c[2] + f)); ++z) {
+                        openvdb::Vec3s v;
+                        if (!acc.probeValue(Coord(x, y, z), v)) continue;
+                        double w = 1.0;
+                        for (int a = 0; a < 3; ++a) w *= std::max(0.0, 1.0 - std::fabs(double(Coord(x, y, z)[a]) - c[a]) / f);
+                        sum += w * Vec3d(v);
+                    }
+            const Vec3d want = sum.length() > 0.0 ? sum / sum.length() : Vec3d(0.0);
+            ASSERT_LT((Vec3d(*it) - want).length(), 1e-6) << "factor " << f << " at " << it.getCoord();
+        }
+        EXPECT_GT(checked, 0u) << f;
+    }
+}
+
 TEST(Coarsen, TheRuleKeepsALevelThatCoarseningWouldTurn)
 {
     // a field that turns within a voxel (random directions): any coarsening turns it far beyond the bound

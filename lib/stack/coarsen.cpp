@@ -4,6 +4,7 @@
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -53,19 +54,34 @@ Vec3SGrid::Ptr coarsen(const Vec3SGrid::Ptr& level, int factor)
     if (factor < 2 || factor > 64 || (factor & (factor - 1))) throw Error("internal: coarsen: factor " + std::to_string(factor));
     const Vec3SGrid& fine = *level;
     const double f = double(factor), o = 0.5 * (f - 1.0);
-    // the active set: the 8 coarse voxels around each fine active voxel's coarse position
+    // the active set: the 8 coarse voxels around each fine active voxel's coarse position. A fine
+    // leaf's voxels fall on few coarse voxels (at most 5^3 at factor 2): each is marked once in a
+    // local box first, then set with its 7 neighbours above.
     MaskGrid mask;
     {
         tbb::enumerable_thread_specific<MaskTree> parts(MaskTree(false));
         tree::LeafManager<const Vec3STree> leaves(fine.tree());
         leaves.foreach([&](const Vec3STree::LeafNodeType& leaf, size_t) {
             auto acc = tree::ValueAccessor<MaskTree>(parts.local());
-            for (auto it = leaf.cbeginValueOn(); it; ++it) {
-                const Coord ijk = it.getCoord();
+            const int L = int(Vec3STree::LeafNodeType::DIM);
+            const auto floorOf = [&](const Coord& ijk) {
                 const Vec3d q = coarseIndexOf(ijk, factor);
-                const Coord c0(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
-                for (int k = 0; k < 8; ++k) acc.setValueOn(c0.offsetBy(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+                return Coord(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
+            };
+            const Coord b0 = floorOf(leaf.origin()), b1 = floorOf(leaf.origin().offsetBy(L - 1));
+            const Coord dim = b1 - b0 + Coord(1);
+            std::array<bool, 5 * 5 * 5> seen{};
+            for (auto it = leaf.cbeginValueOn(); it; ++it) {
+                const Coord c = floorOf(it.getCoord()) - b0;
+                seen[size_t((c[0] * dim[1] + c[1]) * dim[2] + c[2])] = true;
             }
+            for (int x = 0; x < dim[0]; ++x)
+                for (int y = 0; y < dim[1]; ++y)
+                    for (int z = 0; z < dim[2]; ++z) {
+                        if (!seen[size_t((x * dim[1] + y) * dim[2] + z)]) continue;
+                        const Coord c0 = b0.offsetBy(x, y, z);
+                        for (int k = 0; k < 8; ++k) acc.setValueOn(c0.offsetBy(k & 1, (k >> 1) & 1, (k >> 2) & 1));
+                    }
         });
         for (auto& p : parts) mask.tree().topologyUnion(p);
     }
@@ -77,32 +93,51 @@ Vec3SGrid::Ptr coarsen(const Vec3SGrid::Ptr& level, int factor)
     out->tree().topologyUnion(mask.tree());
     out->tree().voxelizeActiveTiles();
     // each coarse voxel: the tent-weighted mean of the fine active voxels within `factor` of its
-    // centre, renormalized
+    // centre, renormalized. The tent is trilinear interpolation's adjoint, so it is summed from the
+    // fine side: each fine voxel adds itself, times its trilinear weight, to the 8 coarse voxels
+    // around its coarse position -- 8 terms a fine voxel, whatever the factor (the sum over a
+    // coarse voxel's (2 factor)^3 fine neighbours costs 64x that at factor 8). A coarse leaf
+    // gathers from the fine leaves its voxels' supports touch.
+    const int L = int(Vec3STree::LeafNodeType::DIM);
     tree::LeafManager<Vec3STree> leaves(out->tree());
     leaves.foreach([&](Vec3STree::LeafNodeType& leaf, size_t) {
         auto acc = fine.getConstAccessor();
-        for (auto it = leaf.beginValueOn(); it; ++it) {
-            const Coord j = it.getCoord();
-            const Vec3d c = j.asVec3d() * f + Vec3d(o); // the centre, in fine index space
-            Coord lo, hi;
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = int(std::floor(c[a] - f)) + 1;
-                hi[a] = int(std::ceil(c[a] + f)) - 1;
-            }
-            Vec3d sum(0.0);
-            for (int x = lo[0]; x <= hi[0]; ++x) {
-                const double wx = 1.0 - std::fabs(double(x) - c[0]) / f;
-                for (int y = lo[1]; y <= hi[1]; ++y) {
-                    const double wy = wx * (1.0 - std::fabs(double(y) - c[1]) / f);
-                    for (int z = lo[2]; z <= hi[2]; ++z) {
-                        Vec3s v;
-                        if (!acc.probeValue(Coord(x, y, z), v)) continue;
-                        sum += wy * (1.0 - std::fabs(double(z) - c[2]) / f) * Vec3d(v);
+        std::array<Vec3d, Vec3STree::LeafNodeType::SIZE> sum;
+        sum.fill(Vec3d(0.0));
+        const Coord J0 = leaf.origin();
+        // the fine voxels within `factor` of the leaf's coarse centres: fine index f J + o +- (f - 1)
+        Coord lo, hi;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = int(std::floor(f * J0[a] + o - f)) + 1;
+            hi[a] = int(std::ceil(f * (J0[a] + L - 1) + o + f)) - 1;
+        }
+        const auto leafFloor = [L](int v) { return v & ~(L - 1); };
+        for (int x = leafFloor(lo[0]); x <= hi[0]; x += L)
+            for (int y = leafFloor(lo[1]); y <= hi[1]; y += L)
+                for (int z = leafFloor(lo[2]); z <= hi[2]; z += L) {
+                    const auto* src = acc.probeConstLeaf(Coord(x, y, z));
+                    if (!src) continue;
+                    for (auto it = src->cbeginValueOn(); it; ++it) {
+                        const Coord ijk = it.getCoord();
+                        if (ijk[0] < lo[0] || ijk[0] > hi[0] || ijk[1] < lo[1] || ijk[1] > hi[1] || ijk[2] < lo[2] || ijk[2] > hi[2])
+                            continue;
+                        const Vec3d q = coarseIndexOf(ijk, factor);
+                        const Coord c0(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
+                        const Vec3d t = q - c0.asVec3d();
+                        const Vec3d v(*it);
+                        for (int k = 0; k < 8; ++k) {
+                            const Coord c = c0.offsetBy(k & 1, (k >> 1) & 1, (k >> 2) & 1) - J0;
+                            if (c[0] < 0 || c[0] >= L || c[1] < 0 || c[1] >= L || c[2] < 0 || c[2] >= L) continue;
+                            const double w = ((k & 1) ? t[0] : 1.0 - t[0]) * ((k & 2) ? t[1] : 1.0 - t[1]) *
+                                             ((k & 4) ? t[2] : 1.0 - t[2]);
+                            sum[Vec3STree::LeafNodeType::coordToOffset(c + J0)] += w * v;
+                        }
                     }
                 }
-            }
-            const double len = sum.length();
-            it.setValue(len > 0.0 ? Vec3s(sum / len) : Vec3s(0.0f));
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Vec3d& s = sum[it.pos()];
+            const double len = s.length();
+            it.setValue(len > 0.0 ? Vec3s(s / len) : Vec3s(0.0f));
         }
     });
     for (auto it = fine.beginMeta(); it != fine.endMeta(); ++it) out->insertMeta(it->first, *it->second);
@@ -113,7 +148,7 @@ Vec3SGrid::Ptr coarsenWithin(const Vec3SGrid::Ptr& level, int maxFactor, double 
 {
     for (int f = maxFactor; f >= 2; f /= 2) {
         auto c = coarsen(level, f);
-        const double mean = coarseningError(*level, *c, f).mean;
+        const double mean = coarseningError(*level, *c, f, false).mean;
         if (mean <= boundDegrees) return c;
         // halving the factor at most about quarters the error (a smooth field's error goes as
         // f^2; Colin27's, the CT head's, dominated by folds and noise, nearly as f): over four
@@ -123,9 +158,14 @@ Vec3SGrid::Ptr coarsenWithin(const Vec3SGrid::Ptr& level, int maxFactor, double 
     return level;
 }
 
-CoarseningError coarseningError(const Vec3SGrid& fine, const Vec3SGrid& coarse, int factor)
+CoarseningError coarseningError(const Vec3SGrid& fine, const Vec3SGrid& coarse, int factor, bool percentile)
 {
-    tbb::enumerable_thread_specific<std::vector<float>> parts;
+    struct Part {
+        std::vector<float> angles;
+        double sum = 0.0;
+        size_t count = 0;
+    };
+    tbb::enumerable_thread_specific<Part> parts;
     tree::LeafManager<const Vec3STree> leaves(fine.tree());
     leaves.foreach([&](const Vec3STree::LeafNodeType& leaf, size_t) {
         auto acc = coarse.getConstAccessor();
@@ -135,16 +175,22 @@ CoarseningError coarseningError(const Vec3SGrid& fine, const Vec3SGrid& coarse, 
             const Vec3s b = tools::BoxSampler::sample(acc, coarseIndexOf(it.getCoord(), factor));
             const double la = a.length(), lb = b.length();
             if (!(la > 0.0 && lb > 0.0)) continue;
-            out.push_back(float(std::acos(std::clamp(double(a.dot(b)) / (la * lb), -1.0, 1.0)) * 180.0 / M_PI));
+            const float angle = float(std::acos(std::clamp(double(a.dot(b)) / (la * lb), -1.0, 1.0)) * 180.0 / M_PI);
+            out.sum += double(angle);
+            ++out.count;
+            if (percentile) out.angles.push_back(angle);
         }
     });
-    std::vector<float> all;
-    for (auto& p : parts) all.insert(all.end(), p.begin(), p.end());
     CoarseningError e;
-    if (all.empty()) return e;
     double sum = 0.0;
-    for (float v : all) sum += v;
-    e.mean = sum / double(all.size());
+    size_t count = 0;
+    for (const auto& p : parts) sum += p.sum, count += p.count;
+    if (count == 0) return e;
+    e.mean = sum / double(count);
+    if (!percentile) return e;
+    std::vector<float> all;
+    all.reserve(count);
+    for (auto& p : parts) all.insert(all.end(), p.angles.begin(), p.angles.end()), std::vector<float>().swap(p.angles);
     const size_t k = std::min(all.size() - 1, size_t(std::ceil(0.99 * double(all.size()))) - 1); // nearest rank
     std::nth_element(all.begin(), all.begin() + std::ptrdiff_t(k), all.end());
     e.p99 = all[k];

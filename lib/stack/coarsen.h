@@ -37,11 +37,13 @@ openvdb::Vec3SGrid::Ptr coarsen(const openvdb::Vec3SGrid::Ptr& level, int factor
 
 /// How far `coarse` (`fine` coarsened `factor` times), read by trilinear interpolation at each of
 /// fine's active voxels, turns its normal there: the mean and the 99th percentile of the angle,
-/// degrees, over the voxels where both are non-zero.
+/// degrees, over the voxels where both are non-zero (the percentile only when asked: it keeps
+/// every angle, 4 bytes a fine voxel).
 struct CoarseningError {
     double mean = 0.0, p99 = 0.0;
 };
-CoarseningError coarseningError(const openvdb::Vec3SGrid& fine, const openvdb::Vec3SGrid& coarse, int factor);
+CoarseningError coarseningError(const openvdb::Vec3SGrid& fine, const openvdb::Vec3SGrid& coarse, int factor,
+                                bool percentile = true);
 
 /// The mean angle error (coarseningError) a coarsened level may make, degrees: the default
 /// stack's bound (docs/ACCURACY.md, "Compact stacks": a smooth field stays far below it; the

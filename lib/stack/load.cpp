@@ -16,11 +16,11 @@ std::shared_ptr<Stack> loadForRendering(const std::string& path, const std::stri
     PrepOptions po;
     po.import.grid = grid;
     po.fullResolution = true; // nothing is written: coarsening would cost time and accuracy for no bytes saved
-    const auto vol = io::importVolume(path, po.import); // the formats exshade-prep reads
+    auto vol = io::importVolume(path, po.import); // the formats exshade-prep reads
     if (!quiet)
         std::fprintf(stderr, "exshade-render: note: %s is not an exshade stack; computing gradients at load "
                              "with the defaults (exshade-prep gives more control)\n", path.c_str());
-    return std::make_shared<Stack>(prepare(vol, po).stack);
+    return std::make_shared<Stack>(prepare(std::move(vol), po).stack);
 }
 
 } // namespace exshade::stack

@@ -99,17 +99,18 @@ bool exactInHalf(const openvdb::FloatGrid& g)
 
 } // namespace
 
-PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
+PrepResult prepare(io::Volume volume, const PrepOptions& o)
 {
     o.validate();
     PrepResult r;
     Timer t;
-    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds()}); t.reset(); };
+    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds(), peakMemoryBytes()}); t.reset(); };
 
     auto copts = o.classify;
     copts.estimatorRadius = gradient::estimatorRadius(o.estimator);
     r.classification = classify::classify(volume, copts);
     const auto& c = r.classification;
+    volume.density.reset(); // the stored density is a copy: the source is not read again
     lap("classify");
 
     checkMemory(volume, c, o);
@@ -120,6 +121,7 @@ PrepResult prepare(const io::Volume& volume, const PrepOptions& o)
     const double minSpacing = std::min({vs[0], vs[1], vs[2]});
     const float minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
     auto level0 = gradient::normalize(*grad, minLength);
+    if (!o.keepGradient) grad.reset();
     // the smoothing scale, in world units: given, or from the visible set's size
     SmoothOptions smooth = o.smooth;
     if (!(smooth.scale > 0.0)) smooth.scale = visibleSetScale(c, minSpacing);
@@ -152,10 +154,12 @@ PrepResult prepareFile(const std::string& input, const PrepOptions& o)
 {
     o.validate();
     Timer t;
-    const io::Volume v = io::importVolume(input, o.import);
+    io::Volume v = io::importVolume(input, o.import);
     const double importSeconds = t.seconds();
-    auto r = prepare(v, o);
-    r.times.insert(r.times.begin(), StageTime{"import " + v.format, importSeconds});
+    const uint64_t importPeak = peakMemoryBytes();
+    const std::string format = v.format;
+    auto r = prepare(std::move(v), o);
+    r.times.insert(r.times.begin(), StageTime{"import " + format, importSeconds, importPeak});
     return r;
 }
 

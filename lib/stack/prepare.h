@@ -35,6 +35,7 @@ struct PrepOptions {
 struct StageTime {
     std::string stage;
     double seconds;
+    uint64_t peakBytes = 0; ///< the process's peak resident memory when the stage ended
 };
 
 struct PrepResult {
@@ -43,8 +44,9 @@ struct PrepResult {
     std::vector<StageTime> times;
 };
 
-/// Runs every stage on an imported volume.
-PrepResult prepare(const io::Volume& volume, const PrepOptions& options);
+/// Runs every stage on an imported volume. The source grid is released once it is classified
+/// (the stack keeps its own copy of the stored voxels): pass it moved to free it then.
+PrepResult prepare(io::Volume volume, const PrepOptions& options);
 /// Imports `input` and runs every stage.
 PrepResult prepareFile(const std::string& input, const PrepOptions& options);
 

@@ -142,7 +142,7 @@ int run(const Cli& cli)
     r.stack.info.commandLine = cli.commandLine;
     Timer wt;
     stack::writeStack(cli.output, r.stack);
-    r.times.push_back({"write", wt.seconds()});
+    r.times.push_back({"write", wt.seconds(), peakMemoryBytes()});
     if (!cli.quiet) {
         const auto& s = r.stack;
         const auto vs = s.density->voxelSize();
@@ -174,7 +174,9 @@ int run(const Cli& cli)
             const double dactive = double(s.density->activeVoxelCount());
             std::printf("  in memory      %s in grids, %.1f bytes per stored density voxel\n", formatBytes(mem).c_str(), mem / dactive);
             std::printf("  on disk        %.1f bytes per stored density voxel\n", bytes / dactive);
-            for (const auto& t : r.times) std::printf("  time %-24s %8.3f s\n", t.stage.c_str(), t.seconds);
+            for (const auto& t : r.times)
+                std::printf("  time %-24s %8.3f s  (peak memory by then %s)\n", t.stage.c_str(), t.seconds,
+                            formatBytes(double(t.peakBytes)).c_str());
             std::printf("  time %-24s %8.3f s\n", "total", total.seconds());
             std::printf("  peak memory    %s\n", formatBytes(double(peakMemoryBytes())).c_str());
         }
