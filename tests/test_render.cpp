@@ -332,6 +332,7 @@ TEST(Png, TheEightBitCodeIsTheRoundedSrgbOfTheValue)
     }
     for (float x = 0.0f; x < 1.5f; x += 1.0f / 65521.0f, ++checked) ASSERT_EQ(int(image::linearToSrgb8(x)), code(x)) << x;
     for (float x : {-1.0f, -0.0f, 0.0f, 1.0f, 2.0f, 1e30f, INFINITY, -INFINITY}) EXPECT_EQ(int(image::linearToSrgb8(x)), code(x)) << x;
+    EXPECT_EQ(int(image::linearToSrgb8(NAN)), 0); // a NaN is black, not white
     EXPECT_GT(checked, 1000000);
 }
 

@@ -53,6 +53,7 @@ Vec3SGrid::Ptr coarsen(const Vec3SGrid::Ptr& level, int factor)
     if (factor == 1) return level;
     if (factor < 2 || factor > 64 || (factor & (factor - 1))) throw Error("internal: coarsen: factor " + std::to_string(factor));
     const Vec3SGrid& fine = *level;
+    if (fine.tree().hasActiveTiles()) throw Error("internal: coarsen: level '" + fine.getName() + "' has active tiles");
     const double f = double(factor), o = 0.5 * (f - 1.0);
     // the active set: the 8 coarse voxels around each fine active voxel's coarse position. A fine
     // leaf's voxels fall on few coarse voxels (at most 5^3 at factor 2): each is marked once in a

@@ -31,8 +31,8 @@ inline openvdb::Vec3d coarseIndexOf(const openvdb::Coord& ijk, int factor)
 /// The transform of a grid `factor` times coarser than `fine` (its voxels tiling the fine ones).
 openvdb::math::Transform::Ptr coarseTransform(const openvdb::math::Transform& fine, int factor);
 
-/// `level` (a normal level on the fine transform) on the grid `factor` times coarser; `factor` 1
-/// returns `level` itself.
+/// `level` (a normal level on the fine transform, its active values in leaves: prep's levels have
+/// no active tiles) on the grid `factor` times coarser; `factor` 1 returns `level` itself.
 openvdb::Vec3SGrid::Ptr coarsen(const openvdb::Vec3SGrid::Ptr& level, int factor);
 
 /// How far `coarse` (`fine` coarsened `factor` times), read by trilinear interpolation at each of

@@ -99,6 +99,23 @@ bool exactInHalf(const openvdb::FloatGrid& g)
 
 } // namespace
 
+CascadeInput cascadeInput(const classify::Result& c, const std::optional<openvdb::CoordBBox>& dataBox, const PrepOptions& o)
+{
+    const openvdb::Vec3d vs = c.density->voxelSize();
+    const double minSpacing = std::min({vs[0], vs[1], vs[2]});
+    CascadeInput in;
+    in.density = c.density.get();
+    in.normals = c.normals.get();
+    in.dataBox = dataBox;
+    in.estimator = o.estimator;
+    in.minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
+    in.smooth = o.smooth;
+    // the smoothing scale, in world units: given, or from the visible set's size
+    if (!(in.smooth.scale > 0.0)) in.smooth.scale = visibleSetScale(c, minSpacing);
+    in.keepGradient = o.keepGradient;
+    return in;
+}
+
 PrepResult prepare(io::Volume volume, const PrepOptions& o)
 {
     o.validate();
@@ -114,26 +131,21 @@ PrepResult prepare(io::Volume volume, const PrepOptions& o)
     lap("classify");
 
     checkMemory(volume, c, o);
-    auto grad = gradient::estimate(*c.density, *c.normals, volume.dataBox, o.estimator);
-    lap("gradient " + gradient::estimatorName(o.estimator));
-
-    const openvdb::Vec3d vs = c.density->voxelSize();
-    const double minSpacing = std::min({vs[0], vs[1], vs[2]});
-    const float minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
-    auto level0 = gradient::normalize(*grad, minLength);
-    if (!o.keepGradient) grad.reset();
-    // the smoothing scale, in world units: given, or from the visible set's size
-    SmoothOptions smooth = o.smooth;
-    if (!(smooth.scale > 0.0)) smooth.scale = visibleSetScale(c, minSpacing);
+    const CascadeInput in = cascadeInput(c, volume.dataBox, o);
     Progress bar("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
-    const auto levels = buildLevels(level0, c.density.get(), smooth, [&] { bar.add(1); });
+    CascadeHooks hooks;
+    hooks.onGradient = [&] { lap("gradient " + gradient::estimatorName(o.estimator)); };
+    hooks.onLevel = [&] { bar.add(1); };
+    Cascade normals = cascade(in, std::nullopt, hooks);
     bar.finish();
     lap("smooth " + filterName(o.smooth.filter) + " x" + std::to_string(o.smooth.levels - 1));
+    const SmoothOptions& smooth = in.smooth;
 
+    const openvdb::Vec3d vs = c.density->voxelSize();
     Stack& s = r.stack;
     s.density = c.density;
-    if (o.keepGradient) s.gradient = grad;
-    s.levels = levels;
+    s.gradient = normals.gradient; // only when kept
+    s.levels = normals.levels;
     fillInfo(s.info, volume, c, o, smooth.scale);
     if (!o.fullResolution) {
         // levels 1.. on grids as coarse as their smoothing allows; half normals; a half density

@@ -6,6 +6,7 @@
 #include "classify/classify.h"
 #include "gradient/gradient.h"
 #include "io/volume.h"
+#include "stack/cascade.h"
 #include "stack/coarsen.h"
 #include "stack/smooth.h"
 #include "stack/stack_file.h"
@@ -44,6 +45,11 @@ struct PrepResult {
     std::vector<StageTime> times;
 };
 
+/// What the normal cascade (stack/cascade.h) reads for a classified volume: its stored density
+/// and normal set (not copied: `c` must outlive it), the estimator, the minimum gradient length
+/// (1e-6 of the value range per smallest spacing) and the smoothing with its scale resolved.
+CascadeInput cascadeInput(const classify::Result& c, const std::optional<openvdb::CoordBBox>& dataBox,
+                          const PrepOptions& options);
 /// Runs every stage on an imported volume. The source grid is released once it is classified
 /// (the stack keeps its own copy of the stored voxels): pass it moved to free it then.
 PrepResult prepare(io::Volume volume, const PrepOptions& options);

@@ -84,6 +84,17 @@ AxisTaps axisTaps(const AxisKernel& k, bool dense)
     return t;
 }
 
+} // namespace
+
+std::optional<std::array<int, 3>> stepReach(const SmoothOptions& o, const AxisKernel& k)
+{
+    if (o.filter == Filter::GaussianDirect) return std::nullopt;
+    const AxisTaps t = axisTaps(k, o.denseTaps);
+    return std::array<int, 3>{t.half[0] * t.stride[0], t.half[1] * t.stride[1], t.half[2] * t.stride[2]};
+}
+
+namespace {
+
 /// The rest of one voxel's filtering: renormalize, or fall back to the centre normal.
 inline Vec3s finish(const Vec3s& sum, float weight, const Vec3s& centre)
 {

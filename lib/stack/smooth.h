@@ -23,6 +23,7 @@
 #include <openvdb/openvdb.h>
 #include <array>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,11 @@ struct AxisKernel {
 /// The kernel that makes level i+1 from level i, for voxel spacing `spacing` (world units).
 AxisKernel levelKernel(double scale, int i, const openvdb::Vec3d& spacing);
 
+/// How far one filter application with kernel `k` reads from a voxel, in voxels along each index
+/// axis (the outermost tap: its half-width in taps times its stride), so a level's value at a voxel
+/// depends on the level before only within that box; none for gaussian-direct, whose taps reach to
+/// the edge of the active box.
+std::optional<std::array<int, 3>> stepReach(const SmoothOptions& o, const AxisKernel& k);
 /// One filter application: `in` smoothed by kernel `k`. `density` is used by the joint bilateral.
 openvdb::Vec3SGrid::Ptr smoothLevel(const openvdb::Vec3SGrid& in, const openvdb::FloatGrid* density,
                                     const SmoothOptions& o, const AxisKernel& k);
