@@ -4,7 +4,9 @@
 // the gradient and every level; for noisy volumes, both smoothing filters, the joint bilateral,
 // sparse and dense taps, every estimator radius and anisotropic voxels. A brick computed from
 // inputs cut to its box grown by cascadeReach is the same again (the reach is enough), and cut
-// one voxel short it is not everywhere (the test can fail). gaussian-direct has no reach.
+// one voxel short it is not everywhere (the test can fail). A whole prep in bricks, its
+// classification too made per brick from the source within the brick's reach, makes the whole
+// prep's stack bit for bit. gaussian-direct has no reach.
 #include "common/error.h"
 #include "grids/scenes.h"
 #include "stack/cascade.h"
@@ -27,16 +29,19 @@ std::string str(const Coord& c)
 
 /// The first difference between two grids, leaf by leaf (origins, value masks, every value's
 /// bits), or "" when they are the same.
-std::string difference(const Vec3SGrid& a, const Vec3SGrid& b)
+template<typename GridT>
+std::string difference(const GridT& a, const GridT& b)
 {
+    using ValueT = typename GridT::ValueType;
     if (a.tree().leafCount() != b.tree().leafCount())
         return "leaf counts " + std::to_string(a.tree().leafCount()) + " and " + std::to_string(b.tree().leafCount());
     if (a.tree().hasActiveTiles() || b.tree().hasActiveTiles()) return "active tiles";
+    if (a.transform() != b.transform()) return "transforms differ";
     for (auto it = a.tree().cbeginLeaf(); it; ++it) {
         const auto* other = b.tree().probeConstLeaf(it->origin());
         if (!other) return "no leaf at " + str(it->origin());
         if (it->getValueMask() != other->getValueMask()) return "value masks differ in the leaf at " + str(it->origin());
-        if (std::memcmp(it->buffer().data(), other->buffer().data(), sizeof(openvdb::Vec3s) * it->SIZE) != 0)
+        if (std::memcmp(it->buffer().data(), other->buffer().data(), sizeof(ValueT) * it->SIZE) != 0)
             return "values differ in the leaf at " + str(it->origin());
     }
     return "";
@@ -158,6 +163,34 @@ TEST(Cascade, ABrickNeedsItsInputsOnlyWithinItsReach)
     }
 }
 
+TEST(Cascade, APrepInBricksMakesTheWholePrepsStackBitForBit)
+{
+    auto all = cases();
+    all[0].options.fullResolution = false; // coarsened levels too, on the merged ones
+    all[0].options.keepGradient = false;
+    for (auto& c : all) {
+        const auto a = stack::prepare(c.volume, c.options);
+        for (const int size : {16, 32}) {
+            const auto b = stack::prepareInBricks(c.volume, c.options, size);
+            const std::string what = c.name + ", bricks of " + std::to_string(size);
+            EXPECT_EQ(difference(*a.stack.density, *b.stack.density), "") << what << ": density";
+            ASSERT_EQ(bool(a.stack.gradient), bool(b.stack.gradient)) << what;
+            if (a.stack.gradient) {
+                EXPECT_EQ(difference(*a.stack.gradient, *b.stack.gradient), "") << what << ": gradient";
+            }
+            ASSERT_EQ(a.stack.levels.size(), b.stack.levels.size()) << what;
+            for (size_t i = 0; i < a.stack.levels.size(); ++i)
+                EXPECT_EQ(difference(*a.stack.levels[i], *b.stack.levels[i]), "") << what << ": level " << i;
+            EXPECT_EQ(a.stack.info.scale, b.stack.info.scale) << what;
+            EXPECT_EQ(a.stack.info.thresholdLo, b.stack.info.thresholdLo) << what;
+            EXPECT_EQ(a.stack.info.p50, b.stack.info.p50) << what;
+            EXPECT_EQ(a.stack.info.half, b.stack.info.half) << what;
+            EXPECT_EQ(a.classification.visibleCount, b.classification.visibleCount) << what;
+            EXPECT_EQ(a.classification.normals->activeVoxelCount(), b.classification.normals->activeVoxelCount()) << what;
+        }
+    }
+}
+
 TEST(Cascade, GaussianDirectHasNoReachAndRunsOnlyWhole)
 {
     auto c = makeCase("sphere", grids::sphere(0.6, 0.3), 24, 0.0);
@@ -167,6 +200,7 @@ TEST(Cascade, GaussianDirectHasNoReachAndRunsOnlyWhole)
     EXPECT_FALSE(stack::cascadeReach(in, c.volume.density->voxelSize()));
     EXPECT_THROW(stack::cascade(in, CoordBBox(Coord(0), Coord(15))), Error);
     EXPECT_EQ(stack::cascade(in).levels.size(), 4u);
+    EXPECT_THROW(stack::prepareInBricks(c.volume, c.options, 16), UsageError);
 }
 
 TEST(Cascade, BrickBoxesPartitionTheirBounds)

@@ -120,44 +120,53 @@ void chooseRange(const Options& options, float vmin, double otsu, Result& r)
 }
 
 /// V: the visible voxels (leaves, tiles, and for a dense box its inactive voxels when the
-/// background is visible); a visible background without a data box is a FileError.
-MaskGrid::Ptr visibleMask(const io::Volume& volume, const InRange& inRange)
+/// background is visible) within `region` (everywhere when empty); a visible background without
+/// a data box is a FileError.
+MaskGrid::Ptr visibleMask(const io::Volume& volume, const InRange& inRange, const std::optional<CoordBBox>& region)
 {
     const FloatGrid& src = *volume.density;
+    if (!volume.dataBox && inRange(src.background()))
+        throw FileError(volume.source, "the background value " + std::to_string(src.background()) +
+                                           " is inside the visible range, so the visible set is unbounded; "
+                                           "raise --threshold");
     auto visible = MaskGrid::create(false);
     visible->setTransform(src.transform().copy());
     MaskTree& vt = visible->tree();
     tree::LeafManager<const FloatTree> leaves(src.tree());
     std::vector<MaskTree::LeafNodeType*> made(leaves.leafCount(), nullptr);
     leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t i) {
+        if (region && !region->hasOverlap(leaf.getNodeBoundingBox())) return;
+        const bool inside = !region || region->isInside(leaf.getNodeBoundingBox());
         auto* m = new MaskTree::LeafNodeType(leaf.origin(), false);
         bool any = false;
         for (auto it = leaf.cbeginValueOn(); it; ++it)
-            if (inRange(*it)) { m->setValueOn(it.pos()); any = true; }
+            if (inRange(*it) && (inside || region->isInside(it.getCoord()))) { m->setValueOn(it.pos()); any = true; }
         if (any) made[i] = m; else delete m;
     });
     for (auto* m : made)
         if (m) vt.addLeaf(m);
+    const auto fill = [&](CoordBBox b) {
+        if (region) b.intersect(*region);
+        if (!b.empty()) vt.sparseFill(b, true, true);
+    };
     for (auto it = src.tree().cbeginValueOn(); it; ++it)
         if (it.isTileValue() && inRange(*it)) {
             CoordBBox b; it.getBoundingBox(b);
-            vt.sparseFill(b, true, true);
+            fill(b);
         }
-    if (!volume.dataBox && inRange(src.background()))
-        throw FileError(volume.source, "the background value " + std::to_string(src.background()) +
-                                           " is inside the visible range, so the visible set is unbounded; "
-                                           "raise --threshold");
-    if (volume.dataBox && inRange(src.background())) vt.sparseFill(*volume.dataBox, true, true);
+    if (volume.dataBox && inRange(src.background())) fill(*volume.dataBox);
     vt.voxelizeActiveTiles();
     return visible;
 }
 
-/// `mask` dilated by `radius` voxels (26-neighbourhood), clipped to the data box.
-MaskGrid::Ptr dilated(const MaskGrid& mask, int radius, const std::optional<CoordBBox>& dataBox)
+/// `mask` dilated by `radius` voxels (26-neighbourhood), clipped to the data box and `region`.
+MaskGrid::Ptr dilated(const MaskGrid& mask, int radius, const std::optional<CoordBBox>& dataBox,
+                      const std::optional<CoordBBox>& region)
 {
     auto d = mask.deepCopy();
     tools::dilateActiveValues(d->tree(), radius, tools::NN_FACE_EDGE_VERTEX, tools::EXPAND_TILES);
     if (dataBox) d->tree().clip(*dataBox);
+    if (region) d->tree().clip(*region);
     return d;
 }
 
@@ -181,10 +190,13 @@ FloatGrid::Ptr storedDensity(const FloatGrid& src, const MaskGrid& stored)
 
 } // namespace
 
-Result classify(const io::Volume& volume, const Options& options)
+namespace {
+
+/// choose(), and the V it counted.
+std::pair<Choice, MaskGrid::Ptr> chooseWithMask(const io::Volume& volume, const Options& options)
 {
     const FloatGrid& src = *volume.density;
-    Result r;
+    Choice r;
     const auto [vmin, vmax] = valueRange(volume);
     r.stats.min = vmin;
     r.stats.max = vmax;
@@ -194,28 +206,70 @@ Result classify(const io::Volume& volume, const Options& options)
     const auto all = histogram(src, vmin, vmax, inactiveInBox, [](float) { return true; });
     r.stats.otsu = all.otsu();
 
-    chooseRange(options, vmin, r.stats.otsu, r);
+    Result range;
+    chooseRange(options, vmin, r.stats.otsu, range);
+    r.lo = range.lo;
+    r.hi = range.hi;
+    r.rule = range.rule;
     const InRange inRange{float(r.lo), float(r.hi)};
 
-    r.visible = visibleMask(volume, inRange);
-    r.visibleCount = r.visible->activeVoxelCount();
+    auto visible = visibleMask(volume, inRange, std::nullopt);
+    r.visibleCount = visible->activeVoxelCount();
     if (r.visibleCount == 0) {
         std::ostringstream os;
         os << "no voxel is visible: values span [" << vmin << ", " << vmax << "] and the visible range is ["
            << r.lo << ", " << r.hi << "]";
         throw FileError(volume.source, os.str());
     }
+    r.visibleBox = visible->evalActiveVoxelBoundingBox();
     const double visibleInBox = volume.dataBox && inRange(src.background()) ? inactiveInBox : 0;
     const auto vis = histogram(src, vmin, vmax, visibleInBox, inRange);
     r.stats.p01 = vis.percentile(1);
     r.stats.p50 = vis.percentile(50);
     r.stats.p99 = vis.percentile(99);
+    return {r, visible};
+}
 
-    // N and D by dilation (26-neighbourhood), clipped to the data box.
-    r.normals = dilated(*r.visible, 1, volume.dataBox);
-    const auto storedMask = dilated(*r.normals, std::max(1, options.estimatorRadius), volume.dataBox);
-    r.density = storedDensity(src, *storedMask);
+/// N and D from V (26-neighbourhood dilations, clipped to the data box and `region`), and D's values.
+Sets setsFrom(const io::Volume& volume, MaskGrid::Ptr visible, int estimatorRadius, const std::optional<CoordBBox>& region)
+{
+    Sets s;
+    s.visible = std::move(visible);
+    s.normals = dilated(*s.visible, 1, volume.dataBox, region);
+    const auto storedMask = dilated(*s.normals, std::max(1, estimatorRadius), volume.dataBox, region);
+    s.density = storedDensity(*volume.density, *storedMask);
+    return s;
+}
+
+} // namespace
+
+Choice choose(const io::Volume& volume, const Options& options) { return chooseWithMask(volume, options).first; }
+
+Sets sets(const io::Volume& volume, const Choice& choice, int estimatorRadius, const std::optional<CoordBBox>& region)
+{
+    const InRange inRange{float(choice.lo), float(choice.hi)};
+    return setsFrom(volume, visibleMask(volume, inRange, region), estimatorRadius, region);
+}
+
+Result resultOf(const Choice& choice, Sets sets)
+{
+    Result r;
+    r.lo = choice.lo;
+    r.hi = choice.hi;
+    r.rule = choice.rule;
+    r.stats = choice.stats;
+    r.visibleCount = choice.visibleCount;
+    r.visibleBox = choice.visibleBox;
+    r.visible = std::move(sets.visible);
+    r.normals = std::move(sets.normals);
+    r.density = std::move(sets.density);
     return r;
+}
+
+Result classify(const io::Volume& volume, const Options& options)
+{
+    auto [choice, visible] = chooseWithMask(volume, options);
+    return resultOf(choice, setsFrom(volume, std::move(visible), options.estimatorRadius, std::nullopt));
 }
 
 } // namespace exshade::classify

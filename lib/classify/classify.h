@@ -32,7 +32,34 @@ struct Result {
     openvdb::MaskGrid::Ptr normals;  ///< N = V (+) 1
     openvdb::FloatGrid::Ptr density; ///< values on D, class fog volume, named "density"
     uint64_t visibleCount = 0;
+    openvdb::CoordBBox visibleBox; ///< V's index bounding box
 };
+
+/// The choices made over the whole volume: the visible range and its rule, the statistics, and
+/// how many voxels are visible and their index bounding box.
+struct Choice {
+    double lo = 0, hi = 0;
+    std::string rule;
+    ValueStats stats;
+    uint64_t visibleCount = 0;
+    openvdb::CoordBBox visibleBox;
+};
+/// The global choices (the FileError of an empty visible set or a visible background without a
+/// data box included). Default threshold: see classify().
+Choice choose(const io::Volume& volume, const Options& options);
+
+/// V, N and D (with the source's values) for the range of `choice`, computed from the source's
+/// voxels within `region` only (the whole volume when empty): V is then right on region, N one
+/// voxel inside its faces, D 1 + estimatorRadius voxels inside (the data box's faces are the
+/// volume's own and clip as in the whole). The unit a brick of a bounded or distributed prep runs.
+struct Sets {
+    openvdb::MaskGrid::Ptr visible, normals;
+    openvdb::FloatGrid::Ptr density;
+};
+Sets sets(const io::Volume& volume, const Choice& choice, int estimatorRadius,
+          const std::optional<openvdb::CoordBBox>& region = std::nullopt);
+/// The Result of a choice and its sets.
+Result resultOf(const Choice& choice, Sets sets);
 
 /// Default threshold: halfway between the data minimum (the background: air, or an MRI's zero)
 /// and Otsu's threshold, so the faint partial-volume rim of a surface stays visible while the

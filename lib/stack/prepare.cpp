@@ -5,6 +5,7 @@
 #include <Imath/half.h>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iomanip>
 #include <sstream>
 
@@ -27,9 +28,8 @@ namespace {
 
 /// Resource bound, before the work: the gradient and every normal level hold a Vec3 per voxel
 /// of N (the visible set, dilated), smoothing two more, all in leaves of ~15% overhead.
-void checkMemory(const io::Volume& volume, const classify::Result& c, const PrepOptions& o)
+void checkMemory(const io::Volume& volume, double voxels, const PrepOptions& o)
 {
-    const double voxels = double(c.normals->activeVoxelCount());
     const double need = voxels * (12.0 * double(o.smooth.levels + 3) + 8.0) * 1.15;
     const double limit = double(io::memoryLimitBytes());
     if (need > limit) {
@@ -43,13 +43,19 @@ void checkMemory(const io::Volume& volume, const classify::Result& c, const Prep
 }
 
 /// The automatic smoothing scale, in world units: defaultScale of the diagonal of N's world
-/// bounding box (of the smallest spacing when N is empty).
-double visibleSetScale(const classify::Result& c, double minSpacing)
+/// bounding box (V's grown by a voxel, clipped to the data box: a dilation's box), of the
+/// smallest spacing when N is empty.
+double visibleSetScale(const openvdb::CoordBBox& visibleBox, const std::optional<openvdb::CoordBBox>& dataBox,
+                       const openvdb::math::Transform& transform, double minSpacing)
 {
-    const openvdb::CoordBBox nb = c.normals->evalActiveVoxelBoundingBox();
+    openvdb::CoordBBox nb = visibleBox;
+    if (!nb.empty()) {
+        nb.expand(1);
+        if (dataBox) nb.intersect(*dataBox);
+    }
     openvdb::Vec3d lo(INFINITY), hi(-INFINITY);
     for (int k = 0; k < 8 && !nb.empty(); ++k) {
-        const openvdb::Vec3d w = c.density->indexToWorld(openvdb::Vec3d((k & 1) ? nb.max()[0] : nb.min()[0],
+        const openvdb::Vec3d w = transform.indexToWorld(openvdb::Vec3d((k & 1) ? nb.max()[0] : nb.min()[0],
                                                                         (k & 2) ? nb.max()[1] : nb.min()[1],
                                                                         (k & 4) ? nb.max()[2] : nb.min()[2]));
         lo = openvdb::math::minComponent(lo, w);
@@ -111,10 +117,40 @@ CascadeInput cascadeInput(const classify::Result& c, const std::optional<openvdb
     in.minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
     in.smooth = o.smooth;
     // the smoothing scale, in world units: given, or from the visible set's size
-    if (!(in.smooth.scale > 0.0)) in.smooth.scale = visibleSetScale(c, minSpacing);
+    if (!(in.smooth.scale > 0.0)) in.smooth.scale = visibleSetScale(c.visibleBox, dataBox, c.density->transform(), minSpacing);
     in.keepGradient = o.keepGradient;
     return in;
 }
+
+namespace {
+
+/// The stack from the classification and the cascade: metadata, and unless at full resolution,
+/// levels 1.. on coarser grids and half storage.
+void finish(PrepResult& r, const io::Volume& volume, const PrepOptions& o, double scale, Cascade normals,
+            const std::function<void(const std::string&)>& lap)
+{
+    const auto& c = r.classification;
+    const openvdb::Vec3d vs = c.density->voxelSize();
+    Stack& s = r.stack;
+    s.density = c.density;
+    s.gradient = normals.gradient; // only when kept
+    s.levels = normals.levels;
+    fillInfo(s.info, volume, c, o, scale);
+    if (!o.fullResolution) {
+        // levels 1.. on grids as coarse as their smoothing allows; half normals; a half density
+        // when every value it holds is a half exactly (an 8-bit scan's are)
+        const double maxSpacing = std::max({vs[0], vs[1], vs[2]});
+        for (size_t i = 1; i < s.levels.size(); ++i)
+            s.levels[i] = coarsenWithin(s.levels[i], coarseFactor(s.info.levelSigmas[i], maxSpacing, o.coarseRatio),
+                                        o.coarseBound);
+        s.info.halfNormals = true;
+        // (not with the gradient kept: it would be halved with the density, and lose)
+        s.info.half = s.info.half || (!o.keepGradient && exactInHalf(*s.density));
+        lap("coarsen");
+    }
+}
+
+} // namespace
 
 PrepResult prepare(io::Volume volume, const PrepOptions& o)
 {
@@ -130,7 +166,7 @@ PrepResult prepare(io::Volume volume, const PrepOptions& o)
     volume.density.reset(); // the stored density is a copy: the source is not read again
     lap("classify");
 
-    checkMemory(volume, c, o);
+    checkMemory(volume, double(c.normals->activeVoxelCount()), o);
     const CascadeInput in = cascadeInput(c, volume.dataBox, o);
     Progress bar("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
     CascadeHooks hooks;
@@ -139,26 +175,58 @@ PrepResult prepare(io::Volume volume, const PrepOptions& o)
     Cascade normals = cascade(in, std::nullopt, hooks);
     bar.finish();
     lap("smooth " + filterName(o.smooth.filter) + " x" + std::to_string(o.smooth.levels - 1));
-    const SmoothOptions& smooth = in.smooth;
+    finish(r, volume, o, in.smooth.scale, std::move(normals), lap);
+    return r;
+}
 
-    const openvdb::Vec3d vs = c.density->voxelSize();
-    Stack& s = r.stack;
-    s.density = c.density;
-    s.gradient = normals.gradient; // only when kept
-    s.levels = normals.levels;
-    fillInfo(s.info, volume, c, o, smooth.scale);
-    if (!o.fullResolution) {
-        // levels 1.. on grids as coarse as their smoothing allows; half normals; a half density
-        // when every value it holds is a half exactly (an 8-bit scan's are)
-        const double maxSpacing = std::max({vs[0], vs[1], vs[2]});
-        for (size_t i = 1; i < s.levels.size(); ++i)
-            s.levels[i] = coarsenWithin(s.levels[i], coarseFactor(s.info.levelSigmas[i], maxSpacing, o.coarseRatio),
-                                        o.coarseBound);
-        s.info.halfNormals = true;
-        // (not with the gradient kept: it would be halved with the density, and lose)
-        s.info.half = s.info.half || (!o.keepGradient && exactInHalf(*s.density));
-        lap("coarsen");
+PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int brickSize)
+{
+    o.validate();
+    PrepResult r;
+    Timer t;
+    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds(), peakMemoryBytes()}); t.reset(); };
+    const int radius = gradient::estimatorRadius(o.estimator);
+    auto copts = o.classify;
+    copts.estimatorRadius = radius;
+    const classify::Choice choice = classify::choose(volume, copts);
+    checkMemory(volume, double(choice.visibleCount), o);
+    // D, what the stack stores, lies within V's box grown by 1 + the estimator's radius
+    openvdb::CoordBBox bounds = choice.visibleBox;
+    bounds.expand(1 + std::max(1, radius));
+    if (volume.dataBox) bounds.intersect(*volume.dataBox);
+    // how far around a brick its sets must be right: what the cascade reads, and the dilations
+    // that make N and D
+    CascadeInput proto;
+    proto.estimator = o.estimator;
+    proto.smooth = o.smooth;
+    const openvdb::Vec3d vs = volume.density->voxelSize();
+    if (!(proto.smooth.scale > 0.0))
+        proto.smooth.scale = visibleSetScale(choice.visibleBox, volume.dataBox, volume.density->transform(),
+                                             std::min({vs[0], vs[1], vs[2]}));
+    const auto reach = cascadeReach(proto, vs);
+    if (!reach) throw UsageError("--filter " + filterName(o.smooth.filter) + " has no reach: it runs on the whole volume only");
+    const openvdb::Coord margin = *reach + openvdb::Coord(1 + std::max(1, radius));
+    Cascade normals;
+    classify::Sets whole;
+    for (const auto& box : brickBoxes(bounds, brickSize)) {
+        const openvdb::CoordBBox region(box.min() - margin, box.max() + margin);
+        classify::Result part = classify::resultOf(choice, classify::sets(volume, choice, radius, region));
+        const CascadeInput in = cascadeInput(part, volume.dataBox, o);
+        mergeBrick(normals, cascade(in, box));
+        // this brick's part of V, N and D
+        const auto own = [&](auto& g, auto& into) {
+            g->tree().clip(box);
+            if (!into) into = g;
+            else into->tree().merge(g->tree());
+        };
+        own(part.visible, whole.visible);
+        own(part.normals, whole.normals);
+        own(part.density, whole.density);
     }
+    r.classification = classify::resultOf(choice, std::move(whole));
+    lap("classify, gradient and smooth in bricks of " + std::to_string(brickSize));
+    const CascadeInput in = cascadeInput(r.classification, volume.dataBox, o);
+    finish(r, volume, o, in.smooth.scale, std::move(normals), lap);
     return r;
 }
 

@@ -53,6 +53,13 @@ CascadeInput cascadeInput(const classify::Result& c, const std::optional<openvdb
 /// Runs every stage on an imported volume. The source grid is released once it is classified
 /// (the stack keeps its own copy of the stored voxels): pass it moved to free it then.
 PrepResult prepare(io::Volume volume, const PrepOptions& options);
+/// prepare() brick by brick (stack/cascade.h): the global choices first (classify::choose),
+/// then for each brick of `brickSize` voxels (a multiple of 8) V, N and D from the source within
+/// the brick grown by the cascade's reach and the dilations, and the cascade over the brick; the
+/// parts merged. The same stack as prepare(), bit for bit (test_cascade); gaussian-direct, which
+/// has no reach, is a UsageError. The decomposition a distributed prep runs; on one machine
+/// it costs each brick's margin again.
+PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& options, int brickSize);
 /// Imports `input` and runs every stage.
 PrepResult prepareFile(const std::string& input, const PrepOptions& options);
 
