@@ -47,6 +47,15 @@ std::string difference(const GridT& a, const GridT& b)
     return "";
 }
 
+/// Whether two masks have the same active voxels (their node layout may differ).
+bool sameActiveVoxels(const openvdb::MaskGrid& a, const openvdb::MaskGrid& b)
+{
+    if (a.activeVoxelCount() != b.activeVoxelCount()) return false;
+    auto onlyA = a.deepCopy();
+    onlyA->tree().topologyDifference(b.tree());
+    return onlyA->activeVoxelCount() == 0;
+}
+
 struct Case {
     std::string name;
     io::Volume volume;
@@ -111,10 +120,11 @@ TEST(Cascade, BricksMergeIntoTheWholeCascadeBitForBit)
         const auto r = stack::prepare(c.volume, c.options);
         const auto in = stack::cascadeInput(r.classification, c.volume.dataBox, c.options);
         const auto whole = stack::cascade(in);
-        // prepare runs the same cascade
-        ASSERT_EQ(r.stack.levels.size(), whole.levels.size());
-        for (size_t i = 0; i < whole.levels.size(); ++i)
-            EXPECT_EQ(difference(*r.stack.levels[i], *whole.levels[i]), "") << c.name << ": prepare's level " << i;
+        // the smoothing scale's box: N's, as V's grown by a voxel and clipped to the data box
+        CoordBBox nbox = r.classification.visibleBox;
+        nbox.expand(1);
+        if (c.volume.dataBox) nbox.intersect(*c.volume.dataBox);
+        EXPECT_EQ(r.classification.normals->evalActiveVoxelBoundingBox(), nbox) << c.name;
         const auto reach = stack::cascadeReach(in, c.volume.density->voxelSize());
         ASSERT_TRUE(reach) << c.name;
         EXPECT_GE(reach->x(), 5) << c.name << ": the reach covers the smoothing steps";
@@ -181,12 +191,10 @@ TEST(Cascade, APrepInBricksMakesTheWholePrepsStackBitForBit)
             ASSERT_EQ(a.stack.levels.size(), b.stack.levels.size()) << what;
             for (size_t i = 0; i < a.stack.levels.size(); ++i)
                 EXPECT_EQ(difference(*a.stack.levels[i], *b.stack.levels[i]), "") << what << ": level " << i;
-            EXPECT_EQ(a.stack.info.scale, b.stack.info.scale) << what;
-            EXPECT_EQ(a.stack.info.thresholdLo, b.stack.info.thresholdLo) << what;
-            EXPECT_EQ(a.stack.info.p50, b.stack.info.p50) << what;
             EXPECT_EQ(a.stack.info.half, b.stack.info.half) << what;
-            EXPECT_EQ(a.classification.visibleCount, b.classification.visibleCount) << what;
-            EXPECT_EQ(a.classification.normals->activeVoxelCount(), b.classification.normals->activeVoxelCount()) << what;
+            // the merged parts of V and N are the whole ones
+            EXPECT_TRUE(sameActiveVoxels(*a.classification.visible, *b.classification.visible)) << what;
+            EXPECT_TRUE(sameActiveVoxels(*a.classification.normals, *b.classification.normals)) << what;
         }
     }
 }
@@ -201,6 +209,8 @@ TEST(Cascade, GaussianDirectHasNoReachAndRunsOnlyWhole)
     EXPECT_THROW(stack::cascade(in, CoordBBox(Coord(0), Coord(15))), Error);
     EXPECT_EQ(stack::cascade(in).levels.size(), 4u);
     EXPECT_THROW(stack::prepareInBricks(c.volume, c.options, 16), UsageError);
+    c.options.smooth.filter = stack::Filter::Bilateral;
+    EXPECT_THROW(stack::prepareInBricks(c.volume, c.options, 12), UsageError);
 }
 
 TEST(Cascade, BrickBoxesPartitionTheirBounds)

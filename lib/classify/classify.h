@@ -50,7 +50,7 @@ Choice choose(const io::Volume& volume, const Options& options);
 
 /// V, N and D (with the source's values) for the range of `choice`, computed from the source's
 /// voxels within `region` only (the whole volume when empty): V is then right on region, N one
-/// voxel inside its faces, D 1 + estimatorRadius voxels inside (the data box's faces are the
+/// voxel inside its faces, D 1 + max(1, estimatorRadius) voxels inside (the data box's faces are the
 /// volume's own and clip as in the whole). The unit a brick of a bounded or distributed prep runs.
 struct Sets {
     openvdb::MaskGrid::Ptr visible, normals;

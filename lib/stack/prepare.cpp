@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 
 namespace exshade::stack {
@@ -168,12 +169,15 @@ PrepResult prepare(io::Volume volume, const PrepOptions& o)
 
     checkMemory(volume, double(c.normals->activeVoxelCount()), o);
     const CascadeInput in = cascadeInput(c, volume.dataBox, o);
-    Progress bar("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
+    std::optional<Progress> bar; // from the first smoothing step on
     CascadeHooks hooks;
-    hooks.onGradient = [&] { lap("gradient " + gradient::estimatorName(o.estimator)); };
-    hooks.onLevel = [&] { bar.add(1); };
+    hooks.onGradient = [&] {
+        lap("gradient " + gradient::estimatorName(o.estimator));
+        bar.emplace("smooth " + filterName(o.smooth.filter), uint64_t(std::max(1, o.smooth.levels - 1)), o.progress);
+    };
+    hooks.onLevel = [&] { bar->add(1); };
     Cascade normals = cascade(in, std::nullopt, hooks);
-    bar.finish();
+    if (bar) bar->finish();
     lap("smooth " + filterName(o.smooth.filter) + " x" + std::to_string(o.smooth.levels - 1));
     finish(r, volume, o, in.smooth.scale, std::move(normals), lap);
     return r;
@@ -182,6 +186,9 @@ PrepResult prepare(io::Volume volume, const PrepOptions& o)
 PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int brickSize)
 {
     o.validate();
+    if (brickSize < 8 || brickSize % 8) throw UsageError("the brick size must be a positive multiple of 8");
+    if (o.smooth.filter == Filter::GaussianDirect)
+        throw UsageError("--filter " + filterName(o.smooth.filter) + " has no reach: it runs on the whole volume only");
     PrepResult r;
     Timer t;
     auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds(), peakMemoryBytes()}); t.reset(); };
@@ -189,7 +196,11 @@ PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int b
     auto copts = o.classify;
     copts.estimatorRadius = radius;
     const classify::Choice choice = classify::choose(volume, copts);
-    checkMemory(volume, double(choice.visibleCount), o);
+    // N is V dilated by one voxel: at most 27 times V, and within V's box grown by one
+    openvdb::CoordBBox nbox = choice.visibleBox;
+    nbox.expand(1);
+    if (volume.dataBox) nbox.intersect(*volume.dataBox);
+    checkMemory(volume, std::min(27.0 * double(choice.visibleCount), double(nbox.volume())), o);
     // D, what the stack stores, lies within V's box grown by 1 + the estimator's radius
     openvdb::CoordBBox bounds = choice.visibleBox;
     bounds.expand(1 + std::max(1, radius));
