@@ -74,8 +74,10 @@ Histogram histogram(const FloatGrid& grid, double lo, double hi, double extra, P
     });
     for (const auto& c : local)
         for (int b = 0; b < kBins; ++b) h.counts[b] += c[b];
-    for (auto it = grid.tree().cbeginValueOn(); it; ++it)
-        if (it.isTileValue() && keep(*it)) h.counts[h.bin(*it)] += double(it.getVoxelCount());
+    auto tiles = grid.tree().cbeginValueOn();
+    tiles.setMaxDepth(FloatTree::ValueOnCIter::LEAF_DEPTH - 1); // the tiles, not every voxel
+    for (auto& it = tiles; it; ++it)
+        if (keep(*it)) h.counts[h.bin(*it)] += double(it.getVoxelCount());
     if (extra > 0 && keep(grid.background())) h.counts[h.bin(grid.background())] += extra;
     return h;
 }
@@ -101,7 +103,7 @@ std::pair<float, float> valueRange(const io::Volume& volume)
 }
 
 /// The visible range and its rule: --range, --threshold, or halfway from the minimum to Otsu's.
-void chooseRange(const Options& options, float vmin, double otsu, Result& r)
+void chooseRange(const Options& options, float vmin, double otsu, Choice& r)
 {
     if (options.range) {
         r.lo = (*options.range)[0];
@@ -149,8 +151,10 @@ MaskGrid::Ptr visibleMask(const io::Volume& volume, const InRange& inRange, cons
         if (region) b.intersect(*region);
         if (!b.empty()) vt.sparseFill(b, true, true);
     };
-    for (auto it = src.tree().cbeginValueOn(); it; ++it)
-        if (it.isTileValue() && inRange(*it)) {
+    auto tiles = src.tree().cbeginValueOn();
+    tiles.setMaxDepth(FloatTree::ValueOnCIter::LEAF_DEPTH - 1); // the tiles, not every voxel
+    for (auto& it = tiles; it; ++it)
+        if (inRange(*it)) {
             CoordBBox b; it.getBoundingBox(b);
             fill(b);
         }
@@ -206,11 +210,7 @@ std::pair<Choice, MaskGrid::Ptr> chooseWithMask(const io::Volume& volume, const 
     const auto all = histogram(src, vmin, vmax, inactiveInBox, [](float) { return true; });
     r.stats.otsu = all.otsu();
 
-    Result range;
-    chooseRange(options, vmin, r.stats.otsu, range);
-    r.lo = range.lo;
-    r.hi = range.hi;
-    r.rule = range.rule;
+    chooseRange(options, vmin, r.stats.otsu, r);
     const InRange inRange{float(r.lo), float(r.hi)};
 
     auto visible = visibleMask(volume, inRange, std::nullopt);
@@ -251,25 +251,10 @@ Sets sets(const io::Volume& volume, const Choice& choice, int estimatorRadius, c
     return setsFrom(volume, visibleMask(volume, inRange, region), estimatorRadius, region);
 }
 
-Result resultOf(const Choice& choice, Sets sets)
-{
-    Result r;
-    r.lo = choice.lo;
-    r.hi = choice.hi;
-    r.rule = choice.rule;
-    r.stats = choice.stats;
-    r.visibleCount = choice.visibleCount;
-    r.visibleBox = choice.visibleBox;
-    r.visible = std::move(sets.visible);
-    r.normals = std::move(sets.normals);
-    r.density = std::move(sets.density);
-    return r;
-}
-
 Result classify(const io::Volume& volume, const Options& options)
 {
     auto [choice, visible] = chooseWithMask(volume, options);
-    return resultOf(choice, setsFrom(volume, std::move(visible), options.estimatorRadius, std::nullopt));
+    return Result{choice, setsFrom(volume, std::move(visible), options.estimatorRadius, std::nullopt)};
 }
 
 } // namespace exshade::classify

@@ -24,25 +24,14 @@ struct ValueStats {
     double p01 = 0, p50 = 0, p99 = 0; ///< percentiles of the visible values
 };
 
-struct Result {
-    double lo = 0, hi = 0;        ///< the visible value range used
-    std::string rule;             ///< how it was chosen, e.g. "default: halfway from min to Otsu"
-    ValueStats stats;
-    openvdb::MaskGrid::Ptr visible;  ///< V
-    openvdb::MaskGrid::Ptr normals;  ///< N = V (+) 1
-    openvdb::FloatGrid::Ptr density; ///< values on D, class fog volume, named "density"
-    uint64_t visibleCount = 0;
-    openvdb::CoordBBox visibleBox; ///< V's index bounding box
-};
-
 /// The choices made over the whole volume: the visible range and its rule, the statistics, and
 /// how many voxels are visible and their index bounding box.
 struct Choice {
-    double lo = 0, hi = 0;
-    std::string rule;
+    double lo = 0, hi = 0;        ///< the visible value range used
+    std::string rule;             ///< how it was chosen, e.g. "default: halfway from min to Otsu"
     ValueStats stats;
     uint64_t visibleCount = 0;
-    openvdb::CoordBBox visibleBox;
+    openvdb::CoordBBox visibleBox; ///< V's index bounding box
 };
 /// The global choices (the FileError of an empty visible set or a visible background without a
 /// data box included). Default threshold: see classify().
@@ -53,13 +42,14 @@ Choice choose(const io::Volume& volume, const Options& options);
 /// voxel inside its faces, D 1 + max(1, estimatorRadius) voxels inside (the data box's faces are the
 /// volume's own and clip as in the whole). The unit a brick of a bounded or distributed prep runs.
 struct Sets {
-    openvdb::MaskGrid::Ptr visible, normals;
-    openvdb::FloatGrid::Ptr density;
+    openvdb::MaskGrid::Ptr visible;  ///< V
+    openvdb::MaskGrid::Ptr normals;  ///< N = V (+) 1
+    openvdb::FloatGrid::Ptr density; ///< values on D, class fog volume, named "density"
 };
 Sets sets(const io::Volume& volume, const Choice& choice, int estimatorRadius,
           const std::optional<openvdb::CoordBBox>& region = std::nullopt);
-/// The Result of a choice and its sets.
-Result resultOf(const Choice& choice, Sets sets);
+/// A classification: the choices and the sets they give (Result{choice, sets}).
+struct Result : Choice, Sets {};
 
 /// Default threshold: halfway between the data minimum (the background: air, or an MRI's zero)
 /// and Otsu's threshold, so the faint partial-volume rim of a surface stays visible while the

@@ -26,8 +26,9 @@ bool touches(const MaskTree& mask, const CoordBBox& box)
 {
     for (auto it = mask.cbeginLeaf(); it; ++it)
         if (it->getNodeBoundingBox().hasOverlap(box)) return true;
-    for (auto it = mask.cbeginValueOn(); it; ++it) {
-        if (it.isVoxelValue()) continue;
+    auto tiles = mask.cbeginValueOn();
+    tiles.setMaxDepth(MaskTree::ValueOnCIter::LEAF_DEPTH - 1); // the tiles, not every voxel
+    for (auto& it = tiles; it; ++it) {
         CoordBBox b;
         it.getBoundingBox(b);
         if (b.hasOverlap(box)) return true;
@@ -106,19 +107,14 @@ std::vector<CoordBBox> brickBoxes(const CoordBBox& bounds, int size)
 
 void mergeBrick(Cascade& whole, Cascade&& brick)
 {
-    const auto merge = [](Vec3SGrid::Ptr& w, Vec3SGrid::Ptr& b) {
-        if (!b) return;
-        if (!w) w = std::move(b);
-        else w->tree().merge(b->tree()); // disjoint: every leaf of b moves over whole
-    };
-    merge(whole.gradient, brick.gradient);
+    mergeDisjoint(whole.gradient, brick.gradient);
     if (brick.levels.empty()) return;
     if (whole.levels.empty()) {
         whole.levels = std::move(brick.levels);
         return;
     }
     if (whole.levels.size() != brick.levels.size()) throw Error("internal: mergeBrick: level counts differ");
-    for (size_t i = 0; i < brick.levels.size(); ++i) merge(whole.levels[i], brick.levels[i]);
+    for (size_t i = 0; i < brick.levels.size(); ++i) mergeDisjoint(whole.levels[i], brick.levels[i]);
 }
 
 } // namespace exshade::stack

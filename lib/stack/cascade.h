@@ -58,7 +58,16 @@ Cascade cascade(const CascadeInput& in, const std::optional<openvdb::CoordBBox>&
 /// multiples of `size`, that cover `bounds`: a partition of the index space restricted to it.
 std::vector<openvdb::CoordBBox> brickBoxes(const openvdb::CoordBBox& bounds, int size);
 
-/// `brick`'s grids moved into `whole`'s (the first brick's become whole's); bricks are disjoint.
+/// `part`'s voxels moved into `whole` (which becomes `part` when empty); they must be disjoint.
+template<typename GridPtr>
+void mergeDisjoint(GridPtr& whole, GridPtr& part)
+{
+    if (!part) return;
+    if (!whole) whole = std::move(part);
+    else whole->tree().merge(part->tree()); // every leaf of part moves over
+}
+
+/// `brick`'s grids moved into `whole`'s (mergeDisjoint); bricks are disjoint.
 void mergeBrick(Cascade& whole, Cascade&& brick);
 
 } // namespace exshade::stack

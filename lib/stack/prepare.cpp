@@ -43,17 +43,27 @@ void checkMemory(const io::Volume& volume, double voxels, const PrepOptions& o)
     }
 }
 
-/// The automatic smoothing scale, in world units: defaultScale of the diagonal of N's world
-/// bounding box (V's grown by a voxel, clipped to the data box: a dilation's box), of the
-/// smallest spacing when N is empty.
-double visibleSetScale(const openvdb::CoordBBox& visibleBox, const std::optional<openvdb::CoordBBox>& dataBox,
-                       const openvdb::math::Transform& transform, double minSpacing)
+/// V's box grown by `by` voxels and clipped to the data box: by 1, N's box exactly (a
+/// dilation's), by 1 + the estimator's radius, D's.
+openvdb::CoordBBox grownVisibleBox(const openvdb::CoordBBox& visibleBox, int by, const std::optional<openvdb::CoordBBox>& dataBox)
 {
-    openvdb::CoordBBox nb = visibleBox;
-    if (!nb.empty()) {
-        nb.expand(1);
-        if (dataBox) nb.intersect(*dataBox);
-    }
+    openvdb::CoordBBox b = visibleBox;
+    if (b.empty()) return b;
+    b.expand(by);
+    if (dataBox) b.intersect(*dataBox);
+    return b;
+}
+
+/// The smoothing with its scale resolved: given, or defaultScale of the diagonal of N's world
+/// bounding box (of the smallest spacing when N is empty).
+SmoothOptions resolvedSmoothing(const SmoothOptions& smooth, const openvdb::CoordBBox& visibleBox,
+                                const std::optional<openvdb::CoordBBox>& dataBox, const openvdb::math::Transform& transform)
+{
+    SmoothOptions s = smooth;
+    if (s.scale > 0.0) return s;
+    const openvdb::Vec3d vs = transform.voxelSize();
+    const double minSpacing = std::min({vs[0], vs[1], vs[2]});
+    const openvdb::CoordBBox nb = grownVisibleBox(visibleBox, 1, dataBox);
     openvdb::Vec3d lo(INFINITY), hi(-INFINITY);
     for (int k = 0; k < 8 && !nb.empty(); ++k) {
         const openvdb::Vec3d w = transform.indexToWorld(openvdb::Vec3d((k & 1) ? nb.max()[0] : nb.min()[0],
@@ -63,7 +73,8 @@ double visibleSetScale(const openvdb::CoordBBox& visibleBox, const std::optional
         hi = openvdb::math::maxComponent(hi, w);
     }
     const double diag = nb.empty() ? minSpacing : (hi - lo).length();
-    return defaultScale(diag, minSpacing);
+    s.scale = defaultScale(diag, minSpacing);
+    return s;
 }
 
 /// The stack's metadata: how it was made (estimator, filter, the smoothing at `scale`), the
@@ -116,9 +127,7 @@ CascadeInput cascadeInput(const classify::Result& c, const std::optional<openvdb
     in.dataBox = dataBox;
     in.estimator = o.estimator;
     in.minLength = float(1e-6 * std::max(1e-30, c.stats.max - c.stats.min) / minSpacing);
-    in.smooth = o.smooth;
-    // the smoothing scale, in world units: given, or from the visible set's size
-    if (!(in.smooth.scale > 0.0)) in.smooth.scale = visibleSetScale(c.visibleBox, dataBox, c.density->transform(), minSpacing);
+    in.smooth = resolvedSmoothing(o.smooth, c.visibleBox, dataBox, c.density->transform());
     in.keepGradient = o.keepGradient;
     return in;
 }
@@ -197,47 +206,32 @@ PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int b
     copts.estimatorRadius = radius;
     const classify::Choice choice = classify::choose(volume, copts);
     // N is V dilated by one voxel: at most 27 times V, and within V's box grown by one
-    openvdb::CoordBBox nbox = choice.visibleBox;
-    nbox.expand(1);
-    if (volume.dataBox) nbox.intersect(*volume.dataBox);
-    checkMemory(volume, std::min(27.0 * double(choice.visibleCount), double(nbox.volume())), o);
-    // D, what the stack stores, lies within V's box grown by 1 + the estimator's radius
-    openvdb::CoordBBox bounds = choice.visibleBox;
-    bounds.expand(1 + std::max(1, radius));
-    if (volume.dataBox) bounds.intersect(*volume.dataBox);
+    checkMemory(volume, std::min(27.0 * double(choice.visibleCount), double(grownVisibleBox(choice.visibleBox, 1, volume.dataBox).volume())), o);
     // how far around a brick its sets must be right: what the cascade reads, and the dilations
     // that make N and D
-    CascadeInput proto;
-    proto.estimator = o.estimator;
-    proto.smooth = o.smooth;
-    const openvdb::Vec3d vs = volume.density->voxelSize();
-    if (!(proto.smooth.scale > 0.0))
-        proto.smooth.scale = visibleSetScale(choice.visibleBox, volume.dataBox, volume.density->transform(),
-                                             std::min({vs[0], vs[1], vs[2]}));
-    const auto reach = cascadeReach(proto, vs);
-    if (!reach) throw UsageError("--filter " + filterName(o.smooth.filter) + " has no reach: it runs on the whole volume only");
-    const openvdb::Coord margin = *reach + openvdb::Coord(1 + std::max(1, radius));
+    CascadeInput reachOf;
+    reachOf.estimator = o.estimator;
+    reachOf.smooth = resolvedSmoothing(o.smooth, choice.visibleBox, volume.dataBox, volume.density->transform());
+    const openvdb::Coord margin = *cascadeReach(reachOf, volume.density->voxelSize()) + openvdb::Coord(1 + std::max(1, radius));
     Cascade normals;
     classify::Sets whole;
-    for (const auto& box : brickBoxes(bounds, brickSize)) {
+    // D, what the stack stores, lies within V's box grown by 1 + the estimator's radius
+    for (const auto& box : brickBoxes(grownVisibleBox(choice.visibleBox, 1 + std::max(1, radius), volume.dataBox), brickSize)) {
         const openvdb::CoordBBox region(box.min() - margin, box.max() + margin);
-        classify::Result part = classify::resultOf(choice, classify::sets(volume, choice, radius, region));
+        classify::Result part{choice, classify::sets(volume, choice, radius, region)};
         const CascadeInput in = cascadeInput(part, volume.dataBox, o);
         mergeBrick(normals, cascade(in, box));
         // this brick's part of V, N and D
-        const auto own = [&](auto& g, auto& into) {
-            g->tree().clip(box);
-            if (!into) into = g;
-            else into->tree().merge(g->tree());
-        };
-        own(part.visible, whole.visible);
-        own(part.normals, whole.normals);
-        own(part.density, whole.density);
+        part.visible->tree().clip(box);
+        part.normals->tree().clip(box);
+        part.density->tree().clip(box);
+        mergeDisjoint(whole.visible, part.visible);
+        mergeDisjoint(whole.normals, part.normals);
+        mergeDisjoint(whole.density, part.density);
     }
-    r.classification = classify::resultOf(choice, std::move(whole));
+    r.classification = classify::Result{choice, std::move(whole)};
     lap("classify, gradient and smooth in bricks of " + std::to_string(brickSize));
-    const CascadeInput in = cascadeInput(r.classification, volume.dataBox, o);
-    finish(r, volume, o, in.smooth.scale, std::move(normals), lap);
+    finish(r, volume, o, reachOf.smooth.scale, std::move(normals), lap);
     return r;
 }
 

@@ -76,6 +76,14 @@ int main(int argc, char** argv)
             identical[k] = identical[k] && same(a.stack, b.stack);
         }
     }
+    {
+        auto copts = o.classify;
+        copts.estimatorRadius = gradient::estimatorRadius(o.estimator);
+        const auto c = classify::classify(volume, copts);
+        const auto reach = stack::cascadeReach(stack::cascadeInput(c, volume.dataBox, o), volume.density->voxelSize());
+        std::printf("  the cascade's reach %d x %d x %d voxels (a brick's margin: that + 1 + the estimator's radius)\n",
+                    reach->x(), reach->y(), reach->z());
+    }
     const double w = median(whole);
     std::printf("  whole          %8.3f s\n", w);
     for (size_t k = 0; k < sizes.size(); ++k)
