@@ -14,7 +14,7 @@ exshade_library(io SOURCES io/volume.cpp io/formats.cpp io/frame.cpp io/vdb_file
                 DEPS exshade_common OpenVDB::openvdb TBB::tbb exshade_nifti exshade_teem)
 exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_io)
-exshade_library(stack SOURCES stack/smooth.cpp stack/cascade.cpp stack/coarsen.cpp stack/stack_file.cpp stack/prepare.cpp stack/inspect.cpp stack/load.cpp
+exshade_library(stack SOURCES stack/smooth.cpp stack/cascade.cpp stack/coarsen.cpp stack/stack_file.cpp stack/parts.cpp stack/prepare.cpp stack/inspect.cpp stack/load.cpp
                 DEPS exshade_classify exshade_gradient)
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
 exshade_library(image SOURCES image/image_io.cpp image/look.cpp image/frame_attributes.cpp image/difference.cpp

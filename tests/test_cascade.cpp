@@ -22,29 +22,10 @@ using openvdb::Vec3SGrid;
 
 namespace {
 
-std::string str(const Coord& c)
-{
-    return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " + std::to_string(c.z()) + ")";
-}
-
-/// The first difference between two grids, leaf by leaf (origins, value masks, every value's
-/// bits), or "" when they are the same.
 template<typename GridT>
 std::string difference(const GridT& a, const GridT& b)
 {
-    using ValueT = typename GridT::ValueType;
-    if (a.tree().leafCount() != b.tree().leafCount())
-        return "leaf counts " + std::to_string(a.tree().leafCount()) + " and " + std::to_string(b.tree().leafCount());
-    if (a.tree().hasActiveTiles() || b.tree().hasActiveTiles()) return "active tiles";
-    if (a.transform() != b.transform()) return "transforms differ";
-    for (auto it = a.tree().cbeginLeaf(); it; ++it) {
-        const auto* other = b.tree().probeConstLeaf(it->origin());
-        if (!other) return "no leaf at " + str(it->origin());
-        if (it->getValueMask() != other->getValueMask()) return "value masks differ in the leaf at " + str(it->origin());
-        if (std::memcmp(it->buffer().data(), other->buffer().data(), sizeof(ValueT) * it->SIZE) != 0)
-            return "values differ in the leaf at " + str(it->origin());
-    }
-    return "";
+    return tst::gridDifference(a, b);
 }
 
 /// Whether two masks have the same active voxels (their node layout may differ).
@@ -192,6 +173,8 @@ TEST(Cascade, APrepInBricksMakesTheWholePrepsStackBitForBit)
             for (size_t i = 0; i < a.stack.levels.size(); ++i)
                 EXPECT_EQ(difference(*a.stack.levels[i], *b.stack.levels[i]), "") << what << ": level " << i;
             EXPECT_EQ(a.stack.info.half, b.stack.info.half) << what;
+            EXPECT_EQ(a.stack.info.scale, b.stack.info.scale) << what;
+            EXPECT_EQ(a.stack.info.levelSigmas, b.stack.info.levelSigmas) << what;
             // the merged parts of V and N are the whole ones
             EXPECT_TRUE(sameActiveVoxels(*a.classification.visible, *b.classification.visible)) << what;
             EXPECT_TRUE(sameActiveVoxels(*a.classification.normals, *b.classification.normals)) << what;

@@ -196,3 +196,36 @@ TEST(PrepCli, TheWorldFrameIsReported)
     ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + nii + " -o " + dir() + "/frame.vdb", &log), 0) << log;
     EXPECT_NE(log.find("world frame"), std::string::npos) << log;
 }
+
+TEST(PrepCli, APartitionedStackRendersAndInspectsAsTheWholeStack)
+{
+    // the whole stack at the precision and resolution of a partitioned one: --coarse-bound 0
+    const std::string in = scene("torus", "nii");
+    const std::string whole = dir() + "/whole.vdb", parts = dir() + "/parted.vdb";
+    std::string log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + in + " -o " + whole + " --coarse-bound 0 --quiet", &log), 0) << log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + in + " -o " + parts + " --part-size 16", &log), 0) << log;
+    EXPECT_NE(log.find("parts in parted.parts/"), std::string::npos) << log;
+    for (const std::string& s : {whole, parts}) {
+        ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + s + " -o " + s + ".exr --preview " + s + ".png --res 48,48 "
+                           "--shading exaggerated --quiet", &log), 0) << log;
+    }
+    std::string a, b;
+    ASSERT_EQ(tst::run("cmp " + whole + ".png " + parts + ".png && echo same", &a), 0) << a;
+    EXPECT_EQ(a, "same\n");
+    ASSERT_EQ(tst::run(tst::bin("exshade-inspect") + " " + parts + " --check --no-histogram", &b), 0) << b;
+    EXPECT_NE(b.find("partitioned: "), std::string::npos) << b;
+    EXPECT_NE(b.find("check: ok"), std::string::npos) << b;
+    ASSERT_EQ(tst::run(tst::bin("exshade-inspect") + " " + parts + " --slice normal_level_1:z:20 -o " + dir() + "/sl.png", &b), 0) << b;
+    // a part gone: one error line naming the manifest and the part, no image
+    ASSERT_EQ(tst::run("rm " + dir() + "/parted.parts/part-00002.vdb", &b), 0) << b;
+    const int rc = tst::run(tst::bin("exshade-render") + " " + parts + " -o " + dir() + "/gone.exr --res 48,48", &log);
+    EXPECT_EQ(rc, 1) << log;
+    EXPECT_EQ(countLines(log), 1) << log;
+    EXPECT_NE(log.find(parts), std::string::npos) << log;
+    EXPECT_NE(log.find("part 2 (parted.parts/part-00002.vdb)"), std::string::npos) << log;
+    EXPECT_FALSE(tst::exists(dir() + "/gone.exr"));
+    // bad part sizes are bad usage
+    expectFailure(in + " --part-size 12", dir() + "/p12.vdb", "--part-size must be a positive multiple of 8", 2);
+    expectFailure(in + " --part-size 16 --full-resolution", dir() + "/pf.vdb", "--part-size and --full-resolution", 2);
+}

@@ -1,4 +1,5 @@
 #include "stack/inspect.h"
+#include "stack/parts.h"
 #include "stack/coarsen.h"
 #include <openvdb/tools/Interpolation.h>
 #include "common/error.h"
@@ -178,10 +179,20 @@ FileFacts describeFile(const std::string& path)
     FileFacts facts;
     facts.path = path;
     auto contents = exshade::io::readVdbFile(path);
-    const GridPtrVecPtr grids = contents.grids;
+    GridPtrVecPtr grids = contents.grids;
     const MetaMap::Ptr meta = contents.metadata;
-    for (auto it = meta->beginMeta(); it != meta->endMeta(); ++it) facts.metadata[it->first] = metaText(*it->second);
-    facts.isStack = facts.metadata.count("exshade_format_version") > 0;
+    facts.isStack = bool((*meta)["exshade_format_version"]);
+    if (facts.isStack && isPartitioned(*meta)) {
+        // a partitioned stack reads as one: the grids its parts hold, merged
+        const std::vector<Part> parts = partsOf(path, *meta);
+        facts.parts = parts.size();
+        std::vector<std::string> names;
+        for (const auto& g : exshade::io::readVdbMetadata(partPath(path, parts[0])).summary.grids) names.push_back(g.name);
+        grids = std::make_shared<GridPtrVec>(readMergedGrids(path, parts, names));
+    }
+    for (auto it = meta->beginMeta(); it != meta->endMeta(); ++it)
+        if (!facts.parts || it->first.rfind("exshade_part_", 0) != 0) // each part's file and box: in `parts`
+            facts.metadata[it->first] = metaText(*it->second);
     std::map<std::string, Vec3SGrid::Ptr> levels;
     for (const auto& g : *grids) facts.grids.push_back(gridFacts(g, levels));
     levelAngles(facts.grids, levels);

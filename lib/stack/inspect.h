@@ -2,7 +2,8 @@
 // Contract: describeFile reads every grid of the file (throws FileError naming the file if it is
 // unreadable); statistics are over active values (tiles counted by their voxel count); for
 // vector grids the length statistics and the zero/NaN/Inf counts; for exshade stacks the
-// per-level filter and sigma and the mean angle between consecutive normal levels.
+// per-level filter and sigma and the mean angle between consecutive normal levels. A partitioned
+// stack (stack/parts.h) is described as one: its parts' grids merged, the part count given.
 // checkStack lists every problem it finds (empty: the stack is sound).
 #pragma once
 #include <openvdb/openvdb.h>
@@ -42,6 +43,7 @@ struct GridFacts {
 struct FileFacts {
     std::string path;
     bool isStack = false;
+    size_t parts = 0; ///< a partitioned stack's part count (its grids are the parts' merged)
     std::map<std::string, std::string> metadata; ///< file metadata, as text
     std::vector<GridFacts> grids;
 };

@@ -192,46 +192,127 @@ PrepResult prepare(io::Volume volume, const PrepOptions& o)
     return r;
 }
 
-PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int brickSize)
+namespace {
+
+/// What every brick of a prep in bricks shares: the global choices, the smoothing with its scale
+/// resolved, how far around a brick its sets must be right, and the bricks.
+struct BrickPlan {
+    classify::Choice choice;
+    SmoothOptions smooth;
+    openvdb::Coord margin;
+    int radius = 0;
+    std::vector<openvdb::CoordBBox> boxes;
+};
+
+BrickPlan planBricks(const io::Volume& volume, const PrepOptions& o, int brickSize)
 {
     o.validate();
     if (brickSize < 8 || brickSize % 8) throw UsageError("the brick size must be a positive multiple of 8");
     if (o.smooth.filter == Filter::GaussianDirect)
         throw UsageError("--filter " + filterName(o.smooth.filter) + " has no reach: it runs on the whole volume only");
-    PrepResult r;
-    Timer t;
-    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds(), peakMemoryBytes()}); t.reset(); };
-    const int radius = gradient::estimatorRadius(o.estimator);
+    BrickPlan b;
+    b.radius = gradient::estimatorRadius(o.estimator);
     auto copts = o.classify;
-    copts.estimatorRadius = radius;
-    const classify::Choice choice = classify::choose(volume, copts);
-    // N is V dilated by one voxel: at most 27 times V, and within V's box grown by one
-    checkMemory(volume, std::min(27.0 * double(choice.visibleCount), double(grownVisibleBox(choice.visibleBox, 1, volume.dataBox).volume())), o);
+    copts.estimatorRadius = b.radius;
+    b.choice = classify::choose(volume, copts);
     // how far around a brick its sets must be right: what the cascade reads, and the dilations
     // that make N and D
     CascadeInput reachOf;
     reachOf.estimator = o.estimator;
-    reachOf.smooth = resolvedSmoothing(o.smooth, choice.visibleBox, volume.dataBox, volume.density->transform());
-    const openvdb::Coord margin = *cascadeReach(reachOf, volume.density->voxelSize()) + openvdb::Coord(1 + std::max(1, radius));
+    // on a copy of the source's transform, as the stored density's is (a copied map's voxel size
+    // may differ in the last bit, and with it the scale the whole prep records)
+    const openvdb::math::Transform::Ptr stored = volume.density->transform().copy();
+    reachOf.smooth = resolvedSmoothing(o.smooth, b.choice.visibleBox, volume.dataBox, *stored);
+    b.smooth = reachOf.smooth;
+    b.margin = *cascadeReach(reachOf, stored->voxelSize()) + openvdb::Coord(1 + std::max(1, b.radius));
+    // D, what the stack stores, lies within V's box grown by 1 + the estimator's radius
+    b.boxes = brickBoxes(grownVisibleBox(b.choice.visibleBox, 1 + std::max(1, b.radius), volume.dataBox), brickSize);
+    return b;
+}
+
+/// One brick: V, N and D from the source within `box` grown by the plan's margin, and the
+/// cascade over `box`; the sets clipped to `box`.
+std::pair<classify::Result, Cascade> prepareBrick(const io::Volume& volume, const PrepOptions& o, const BrickPlan& b,
+                                                 const openvdb::CoordBBox& box)
+{
+    const openvdb::CoordBBox region(box.min() - b.margin, box.max() + b.margin);
+    classify::Result part{b.choice, classify::sets(volume, b.choice, b.radius, region)};
+    const CascadeInput in = cascadeInput(part, volume.dataBox, o);
+    Cascade normals = cascade(in, box);
+    part.visible->tree().clip(box);
+    part.normals->tree().clip(box);
+    part.density->tree().clip(box);
+    return {std::move(part), std::move(normals)};
+}
+
+} // namespace
+
+PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int brickSize)
+{
+    PrepResult r;
+    Timer t;
+    auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds(), peakMemoryBytes()}); t.reset(); };
+    const BrickPlan b = planBricks(volume, o, brickSize);
+    // N is V dilated by one voxel: at most 27 times V, and within V's box grown by one
+    checkMemory(volume, std::min(27.0 * double(b.choice.visibleCount), double(grownVisibleBox(b.choice.visibleBox, 1, volume.dataBox).volume())), o);
     Cascade normals;
     classify::Sets whole;
-    // D, what the stack stores, lies within V's box grown by 1 + the estimator's radius
-    for (const auto& box : brickBoxes(grownVisibleBox(choice.visibleBox, 1 + std::max(1, radius), volume.dataBox), brickSize)) {
-        const openvdb::CoordBBox region(box.min() - margin, box.max() + margin);
-        classify::Result part{choice, classify::sets(volume, choice, radius, region)};
-        const CascadeInput in = cascadeInput(part, volume.dataBox, o);
-        mergeBrick(normals, cascade(in, box));
-        // this brick's part of V, N and D
-        part.visible->tree().clip(box);
-        part.normals->tree().clip(box);
-        part.density->tree().clip(box);
+    for (const auto& box : b.boxes) {
+        auto [part, brick] = prepareBrick(volume, o, b, box);
+        mergeBrick(normals, std::move(brick));
         mergeDisjoint(whole.visible, part.visible);
         mergeDisjoint(whole.normals, part.normals);
         mergeDisjoint(whole.density, part.density);
     }
-    r.classification = classify::Result{choice, std::move(whole)};
+    r.classification = classify::Result{b.choice, std::move(whole)};
     lap("classify, gradient and smooth in bricks of " + std::to_string(brickSize));
-    finish(r, volume, o, reachOf.smooth.scale, std::move(normals), lap);
+    finish(r, volume, o, b.smooth.scale, std::move(normals), lap);
+    return r;
+}
+
+PrepResult prepareInParts(const io::Volume& volume, const PrepOptions& o, int partSize,
+                          const std::function<void(Stack&& part, const openvdb::CoordBBox& owned)>& onPart)
+{
+    if (o.fullResolution) throw UsageError("--full-resolution applies to a stack written whole, not in parts");
+    PrepResult r;
+    Timer t;
+    const BrickPlan b = planBricks(volume, o, partSize);
+    // a part holds at most its box grown by the margin: the bound of what it computes at once
+    double held = 1.0;
+    for (int a = 0; a < 3; ++a) held *= double(partSize + 2 + 2 * b.margin[a]);
+    checkMemory(volume, held, o);
+    const classify::Result none{b.choice, {}};
+    fillInfo(r.stack.info, volume, none, o, b.smooth.scale);
+    r.stack.info.halfNormals = true;
+    r.classification = none;
+    for (const auto& box : b.boxes) {
+        // the part's owned box grown by the halo a trilinear sample at its faces reads
+        openvdb::CoordBBox held = box;
+        held.expand(1);
+        auto [sets, normals] = prepareBrick(volume, o, b, held);
+        if (sets.density->tree().activeVoxelCount() == 0) continue; // nothing stored here
+        Stack part;
+        part.density = sets.density;
+        part.gradient = normals.gradient;
+        part.levels = normals.levels;
+        // D without N: the density is stored here, the normals have no voxel
+        const auto empty = [&](const std::string& name, openvdb::VecType type) {
+            auto g = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+            g->setTransform(part.density->transform().copy());
+            g->setName(name);
+            g->setVectorType(type);
+            return g;
+        };
+        if (o.keepGradient && !part.gradient) part.gradient = empty("gradient", openvdb::VEC_COVARIANT);
+        for (int i = int(part.levels.size()); i < o.smooth.levels; ++i)
+            part.levels.push_back(empty("normal_level_" + std::to_string(i), openvdb::VEC_COVARIANT_NORMALIZE));
+        fillInfo(part.info, volume, sets, o, b.smooth.scale);
+        part.info.halfNormals = true;
+        // half only where that is lossless: the values are those of the whole stack either way
+        part.info.half = o.half || (!o.keepGradient && exactInHalf(*part.density));
+        onPart(std::move(part), box);
+    }
+    r.times.push_back({"classify, gradient and smooth in parts of " + std::to_string(partSize), t.seconds(), peakMemoryBytes()});
     return r;
 }
 

@@ -60,6 +60,14 @@ PrepResult prepare(io::Volume volume, const PrepOptions& options);
 /// has no reach, is a UsageError. The decomposition a distributed prep runs; on one machine
 /// it costs each brick's margin again.
 PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& options, int brickSize);
+/// prepareInBricks' bricks of `partSize` voxels handed to `onPart` one at a time instead of
+/// merged, so only one is held: each a stack (metadata included) of the brick's owned box grown
+/// by a one-voxel halo, its levels at the density's resolution (no coarsening: as --coarse-bound 0)
+/// and its normals half on disk; bricks with no stored voxel are skipped. The result holds the
+/// stack's metadata (for the manifest, stack/parts.h) and the global choices, no grids.
+/// Read together, the parts make prepare()'s stack at --coarse-bound 0 (test_parts).
+PrepResult prepareInParts(const io::Volume& volume, const PrepOptions& options, int partSize,
+                          const std::function<void(Stack&& part, const openvdb::CoordBBox& owned)>& onPart);
 /// Imports `input` and runs every stage.
 PrepResult prepareFile(const std::string& input, const PrepOptions& options);
 

@@ -2,6 +2,7 @@
 #include "common/error.h"
 #include "io/vdb_file.h"
 #include "io/vdb_write.h"
+#include "stack/parts.h"
 #include <algorithm>
 #include <cctype>
 #include <openvdb/io/File.h>
@@ -55,14 +56,13 @@ T metaOr(const MetaMap& m, const std::string& key, T fallback)
 
 } // namespace
 
-void writeStack(const std::string& path, const Stack& s)
+MetaMap stackMetadata(const StackInfo& in, int levels)
 {
-    const StackInfo& in = s.info;
     MetaMap meta;
     meta.insertMeta("exshade_format_version", Int32Metadata(in.formatVersion));
     meta.insertMeta("exshade_estimator", StringMetadata(in.estimator));
     meta.insertMeta("exshade_filter", StringMetadata(in.filter));
-    meta.insertMeta("exshade_levels", Int32Metadata(int(s.levels.size())));
+    meta.insertMeta("exshade_levels", Int32Metadata(levels));
     meta.insertMeta("exshade_scale", DoubleMetadata(in.scale));
     meta.insertMeta("exshade_range_sigma", DoubleMetadata(in.rangeSigma));
     meta.insertMeta("exshade_density_sigma", DoubleMetadata(in.densitySigma));
@@ -86,7 +86,14 @@ void writeStack(const std::string& path, const Stack& s)
     meta.insertMeta("exshade_half_normals", BoolMetadata(in.half || in.halfNormals));
     meta.insertMeta("exshade_frame", StringMetadata(in.frame));
     meta.insertMeta("exshade_frame_source", StringMetadata(in.frameSource));
+    return meta;
+}
 
+void writeStack(const std::string& path, const Stack& s, const MetaMap& extra)
+{
+    const StackInfo& in = s.info;
+    MetaMap meta = stackMetadata(in, int(s.levels.size()));
+    for (auto it = extra.beginMeta(); it != extra.endMeta(); ++it) meta.insertMeta(it->first, *it->second);
     GridCPtrVec grids;
     auto add = [&](GridBase::Ptr g, const std::string& what, double sigma, bool half) {
         if (!g) throw Error("writeStack: " + what + " is missing");
@@ -206,6 +213,30 @@ int levelCount(const std::string& path, const MetaMap& meta)
     return nlevels;
 }
 
+/// A manifest's stack: its parts' grids, each clipped to its owned box, merged.
+Stack readPartitioned(const std::string& path, const MetaMap& meta, Stack s, int nlevels, const StackReadOptions& options)
+{
+    if (s.info.formatVersion == 1) throw FileError(path, "a stack of format 1 cannot be partitioned");
+    const std::vector<Part> parts = partsOf(path, meta);
+    std::vector<std::string> names{"density"};
+    if (options.gradient) names.push_back("gradient");
+    for (int i = 0; i < nlevels; ++i) names.push_back("normal_level_" + std::to_string(i));
+    const GridPtrVec grids = readMergedGrids(path, parts, names, {"gradient"});
+    size_t k = 0;
+    s.density = GridBase::grid<FloatGrid>(grids[k++]);
+    if (!s.density) throw FileError(path, "grid 'density' is not a float grid");
+    if (options.gradient) {
+        s.gradient = GridBase::grid<Vec3SGrid>(grids[k]);
+        if (grids[k++] && !s.gradient) throw FileError(path, "grid 'gradient' is not a Vec3s grid");
+    }
+    for (int i = 0; i < nlevels; ++i, ++k) {
+        auto g = GridBase::grid<Vec3SGrid>(grids[k]);
+        if (!g) throw FileError(path, "grid '" + names[k] + "' is not a Vec3s grid");
+        s.levels.push_back(g);
+    }
+    return s;
+}
+
 std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOptions& options)
 {
     const auto contents = exshade::io::readVdbMetadata(path);
@@ -214,6 +245,7 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     Stack s;
     s.info = readInfo(path, *meta);
     const int nlevels = levelCount(path, *meta);
+    if (isPartitioned(*meta)) return readPartitioned(path, *meta, std::move(s), nlevels, options);
 
     std::vector<std::string> names{"density"};
     const auto& listed = contents.summary.grids;

@@ -53,7 +53,10 @@ struct StackReadOptions {
     bool gradient = true;
 };
 
-void writeStack(const std::string& path, const Stack& stack);
+/// The file metadata of a stack of `levels` levels described by `info` (exshade_* keys).
+openvdb::MetaMap stackMetadata(const StackInfo& info, int levels);
+/// Writes the stack, its metadata (stackMetadata) with `extra` file metadata added.
+void writeStack(const std::string& path, const Stack& stack, const openvdb::MetaMap& extra = {});
 /// Checks the file once (io::checkVdbFile), then reads the grids in parallel, one io::File each.
 Stack readStack(const std::string& path, const StackReadOptions& options = {});
 /// The stack in `path` when it is a .vdb whose metadata marks it as one; nullopt for any other

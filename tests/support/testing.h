@@ -2,6 +2,7 @@
 #pragma once
 #include "grids/scenes.h"
 #include <openvdb/openvdb.h>
+#include <cstring>
 #include <functional>
 #include <string>
 #include <vector>
@@ -35,5 +36,28 @@ std::string tempDir(const std::string& name);
 int run(const std::string& command, std::string* output = nullptr);
 std::string bin(const std::string& tool);
 bool exists(const std::string& path);
+
+/// The first difference between two grids, leaf by leaf (leaf counts, active tiles, transforms,
+/// origins, value masks, every value's bits, active and inactive), or "" when they are the same.
+template<typename GridT>
+std::string gridDifference(const GridT& a, const GridT& b)
+{
+    using ValueT = typename GridT::ValueType;
+    const auto str = [](const openvdb::Coord& c) {
+        return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " + std::to_string(c.z()) + ")";
+    };
+    if (a.tree().leafCount() != b.tree().leafCount())
+        return "leaf counts " + std::to_string(a.tree().leafCount()) + " and " + std::to_string(b.tree().leafCount());
+    if (a.tree().hasActiveTiles() || b.tree().hasActiveTiles()) return "active tiles";
+    if (a.transform() != b.transform()) return "transforms differ";
+    for (auto it = a.tree().cbeginLeaf(); it; ++it) {
+        const auto* other = b.tree().probeConstLeaf(it->origin());
+        if (!other) return "no leaf at " + str(it->origin());
+        if (it->getValueMask() != other->getValueMask()) return "value masks differ in the leaf at " + str(it->origin());
+        if (std::memcmp(it->buffer().data(), other->buffer().data(), sizeof(ValueT) * it->SIZE) != 0)
+            return "values differ in the leaf at " + str(it->origin());
+    }
+    return "";
+}
 
 } // namespace exshade::tst

@@ -9,6 +9,7 @@
 #include "image/image_io.h"
 #include "io/vdb_file.h"
 #include "stack/inspect.h"
+#include "stack/parts.h"
 #include <nlohmann/json.hpp>
 #include <openvdb/io/File.h>
 #include <cstdio>
@@ -89,7 +90,7 @@ json factsJson(const stack::FileFacts& f)
         j["angle_to_previous_level_deg"] = g.angleToPrevious ? json(*g.angleToPrevious) : json(nullptr);
         grids.push_back(j);
     }
-    return {{"path", f.path}, {"is_stack", f.isStack}, {"metadata", f.metadata}, {"grids", grids}};
+    return {{"path", f.path}, {"is_stack", f.isStack}, {"parts", f.parts}, {"metadata", f.metadata}, {"grids", grids}};
 }
 
 void printStats(const char* what, const stack::Stats& s, bool histogram)
@@ -115,6 +116,7 @@ void printStats(const char* what, const stack::Stats& s, bool histogram)
 void printFacts(const stack::FileFacts& f, bool histogram)
 {
     std::printf("%s: %s, %zu grid(s)\n", f.path.c_str(), f.isStack ? "exshade stack" : "OpenVDB file", f.grids.size());
+    if (f.parts) std::printf("  partitioned: %zu parts in %s/, read as one\n", f.parts, stack::partsFolderName(f.path).c_str());
     for (const auto& [k, v] : f.metadata) std::printf("  %s: %s\n", k.c_str(), v.c_str());
     for (const auto& g : f.grids) {
         std::printf("  %s  %s  class %s", g.name.c_str(), g.valueType.c_str(), g.gridClass.c_str());
@@ -158,13 +160,19 @@ int slice(const Cli& c)
     const int index = int(parseInt("--slice", c.slice.substr(p2 + 1), -(1 << 30), 1 << 30));
     openvdb::GridBase::Ptr grid;
     io::checkVdbFile(c.files[0]);
-    try {
-        openvdb::io::File file(c.files[0]);
-        file.open(false);
-        if (file.hasGrid(name)) grid = file.readGrid(name);
-        file.close();
-    } catch (const std::exception& e) {
-        throw FileError(c.files[0], std::string("cannot read as OpenVDB: ") + e.what());
+    const auto meta = io::readVdbMetadata(c.files[0]).metadata;
+    if (meta && (*meta)["exshade_format_version"] && stack::isPartitioned(*meta)) {
+        // a partitioned stack: the grid its parts hold, merged
+        grid = stack::readMergedGrids(c.files[0], stack::partsOf(c.files[0], *meta), {name}, {name})[0];
+    } else {
+        try {
+            openvdb::io::File file(c.files[0]);
+            file.open(false);
+            if (file.hasGrid(name)) grid = file.readGrid(name);
+            file.close();
+        } catch (const std::exception& e) {
+            throw FileError(c.files[0], std::string("cannot read as OpenVDB: ") + e.what());
+        }
     }
     if (!grid) throw FileError(c.files[0], "has no grid named '" + name + "'");
     image::writeSlice(c.output, *grid, axis, index);

@@ -6,6 +6,7 @@
 #include "common/parse.h"
 #include "common/progress.h"
 #include "common/tool.h"
+#include "stack/parts.h"
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -99,6 +100,10 @@ cli::CommandLine commandLine(Cli& c)
     cl.number("--coarse-ratio", "R", "level i's voxel at most sigma_i / R", c.prep.coarseRatio, 0.25, 64);
     cl.number("--coarse-bound", "DEG", "and the coarsened level's mean angle to the full-resolution one at most DEG "
                                        "(else a finer grid)", c.prep.coarseBound, 0, 180);
+    cl.number("--part-size", "N", "write a partitioned stack: prepare and write the volume in parts of N voxels a side "
+                                  "(a multiple of 8), one file each in STACK.parts/ beside STACK.vdb, which lists them; "
+                                  "memory follows a part, not the volume; levels stay at the density's resolution "
+                                  "(docs/STACK_FORMAT.md)", c.partSize, 0, 1 << 20);
     cl.flag("--gradient", "store the gradient grid too (the renderer does not read it)", c.prep.keepGradient);
     cl.number("--threads", "N", "worker threads, 0 = all cores", c.prep.threads, 0, 1024);
     cl.flag("--verbose", "print each stage's time and the peak memory", c.verbose);
@@ -125,10 +130,76 @@ Cli parse(int argc, char** argv)
     if (c.quiet && c.verbose) throw UsageError("--quiet and --verbose exclude each other");
     if (im.window && im.percentiles) throw UsageError("--window and --percentile exclude each other");
     if (c.prep.classify.threshold && c.prep.classify.range) throw UsageError("--threshold and --range exclude each other");
+    if (c.partSize && (c.partSize < 8 || c.partSize % 8))
+        throw UsageError("--part-size must be a positive multiple of 8, not " + std::to_string(c.partSize));
+    if (c.partSize && c.prep.fullResolution)
+        throw UsageError("--part-size and --full-resolution exclude each other (a partitioned stack's levels are at full "
+                         "resolution, its normals half)");
+    if (c.partSize && c.prep.smooth.filter == stack::Filter::GaussianDirect)
+        throw UsageError("--part-size: --filter " + stack::filterName(c.prep.smooth.filter) + " has no reach: it runs on "
+                         "the whole volume only");
     c.prep.progress = !c.quiet;
     c.prep.validate();
     return c;
 }
+
+namespace {
+
+void printTimes(const std::vector<stack::StageTime>& times, double total)
+{
+    for (const auto& t : times)
+        std::printf("  time %-24s %8.3f s  (peak memory by then %s)\n", t.stage.c_str(), t.seconds,
+                    formatBytes(double(t.peakBytes)).c_str());
+    std::printf("  time %-24s %8.3f s\n", "total", total);
+    std::printf("  peak memory    %s\n", formatBytes(double(peakMemoryBytes())).c_str());
+}
+
+/// --part-size: the stack prepared and written part by part, then its manifest.
+int runInParts(const Cli& cli)
+{
+    Timer total;
+    Timer it;
+    io::Volume v = io::importVolume(cli.input, cli.prep.import);
+    std::vector<stack::StageTime> times{{"import " + v.format, it.seconds(), peakMemoryBytes()}};
+    stack::PartWriter writer(cli.output);
+    uint64_t density = 0, normals = 0;
+    double writeSeconds = 0.0;
+    auto r = stack::prepareInParts(v, cli.prep, cli.partSize, [&](stack::Stack&& part, const openvdb::CoordBBox& owned) {
+        Timer wt;
+        part.info.toolVersion = std::string("exshade-prep ") + EXSHADE_VERSION;
+        part.info.commandLine = cli.commandLine;
+        writer.add(part, owned);
+        density += part.density->activeVoxelCount();
+        normals += part.levels[0]->activeVoxelCount();
+        writeSeconds += wt.seconds();
+    });
+    times.insert(times.end(), r.times.begin(), r.times.end());
+    times.back().seconds -= writeSeconds;
+    Timer wt;
+    r.stack.info.toolVersion = std::string("exshade-prep ") + EXSHADE_VERSION;
+    r.stack.info.commandLine = cli.commandLine;
+    writer.commit(r.stack.info, cli.prep.smooth.levels);
+    times.push_back({"write parts and manifest", writeSeconds + wt.seconds(), peakMemoryBytes()});
+    if (!cli.quiet) {
+        const auto vs = v.density->voxelSize();
+        std::printf("%s: %s -> %s (%zu parts in %s/)\n", "exshade-prep", cli.input.c_str(), cli.output.c_str(),
+                    writer.parts().size(), stack::partsFolderName(cli.output).c_str());
+        std::printf("  voxel size     %g x %g x %g\n", vs[0], vs[1], vs[2]);
+        std::printf("  world frame    %s (from %s)\n", r.stack.info.frame.c_str(), r.stack.info.frameSource.c_str());
+        std::printf("  visible        %llu voxels with value in [%g, %s] (%s)\n",
+                    (unsigned long long)r.classification.visibleCount, r.classification.lo,
+                    std::isfinite(r.classification.hi) ? std::to_string(r.classification.hi).c_str() : "inf",
+                    r.classification.rule.c_str());
+        std::printf("  stored         density %llu voxels, normals %llu voxels, halos included\n",
+                    (unsigned long long)density, (unsigned long long)normals);
+        std::printf("  file           %s in parts, %.1f bytes per stored normal voxel\n", formatBytes(double(writer.bytes())).c_str(),
+                    normals > 0 ? double(writer.bytes()) / double(normals) : 0.0);
+        if (cli.verbose) printTimes(times, total.seconds());
+    }
+    exitDone();
+}
+
+} // namespace
 
 int run(const Cli& cli)
 {
@@ -136,6 +207,7 @@ int run(const Cli& cli)
     openvdb::initialize();
     const ThreadLimit threads(cli.prep.threads);
     requireDirectoryFor(cli.output); // fail on an unwritable output before doing the work
+    if (cli.partSize) return runInParts(cli);
     Timer total;
     auto r = stack::prepareFile(cli.input, cli.prep);
     r.stack.info.toolVersion = std::string("exshade-prep ") + EXSHADE_VERSION;
@@ -174,11 +246,7 @@ int run(const Cli& cli)
             const double dactive = double(s.density->activeVoxelCount());
             std::printf("  in memory      %s in grids, %.1f bytes per stored density voxel\n", formatBytes(mem).c_str(), mem / dactive);
             std::printf("  on disk        %.1f bytes per stored density voxel\n", bytes / dactive);
-            for (const auto& t : r.times)
-                std::printf("  time %-24s %8.3f s  (peak memory by then %s)\n", t.stage.c_str(), t.seconds,
-                            formatBytes(double(t.peakBytes)).c_str());
-            std::printf("  time %-24s %8.3f s\n", "total", total.seconds());
-            std::printf("  peak memory    %s\n", formatBytes(double(peakMemoryBytes())).c_str());
+            printTimes(r.times, total.seconds());
         }
     }
     exitDone(); // every output written: no teardown

@@ -18,6 +18,7 @@ namespace exshade::tools::prep {
 struct Cli {
     std::string input, output;
     stack::PrepOptions prep;
+    int partSize = 0; ///< > 0: write a partitioned stack, prepared in parts of this many voxels a side
     bool verbose = false, quiet = false;
     std::string help; ///< the --help text, when it was asked for
     std::string commandLine;

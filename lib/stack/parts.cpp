@@ -1,0 +1,196 @@
+#include "stack/parts.h"
+#include "common/error.h"
+#include "io/vdb_file.h"
+#include "io/vdb_write.h"
+#include "stack/cascade.h"
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+namespace exshade::stack {
+
+using namespace openvdb;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string key(int i, const char* what) { return "exshade_part_" + std::to_string(i) + "_" + what; }
+
+/// `dir/NAME.vdb` -> (`dir`, `NAME.parts`).
+std::pair<fs::path, std::string> split(const std::string& manifest)
+{
+    const fs::path p(manifest);
+    return {p.parent_path(), p.stem().string() + ".parts"};
+}
+
+/// `part` (of type GridT) clipped to `owned` (index space) and merged into `whole` (null: it
+/// becomes `part`); false when `part` is not a GridT.
+template<typename GridT>
+bool clipAndMerge(GridBase::Ptr& whole, const GridBase::Ptr& part, const CoordBBox& owned)
+{
+    auto q = GridBase::grid<GridT>(part);
+    if (!q) return false;
+    q->tree().clip(owned);
+    if (!whole) {
+        whole = q;
+        return true;
+    }
+    auto w = GridBase::grid<GridT>(whole);
+    mergeDisjoint(w, q); // every leaf of the part moves over: owned boxes are disjoint
+    return true;
+}
+
+} // namespace
+
+std::string partsFolderName(const std::string& manifest) { return split(manifest).second; }
+
+PartWriter::PartWriter(std::string manifest) : manifest_(std::move(manifest))
+{
+    const auto [dir, name] = split(manifest_);
+    folder_ = (dir / name).string();
+    temporary_ = (dir / (name + ".tmp-" + std::to_string(::getpid()))).string();
+    std::error_code ec;
+    fs::remove_all(temporary_, ec);
+    if (!fs::create_directory(temporary_, ec) || ec)
+        throw FileError(manifest_, "cannot make the parts folder " + temporary_ + ": " + ec.message());
+}
+
+PartWriter::~PartWriter()
+{
+    if (committed_) return;
+    std::error_code ec;
+    fs::remove_all(temporary_, ec);
+}
+
+void PartWriter::add(const Stack& part, const CoordBBox& owned)
+{
+    if (committed_) throw Error("internal: PartWriter::add after commit");
+    char name[32];
+    std::snprintf(name, sizeof name, "part-%05d.vdb", int(parts_.size()));
+    MetaMap extra;
+    extra.insertMeta("exshade_part_min", Vec3IMetadata(owned.min().asVec3i()));
+    extra.insertMeta("exshade_part_max", Vec3IMetadata(owned.max().asVec3i()));
+    const std::string path = (fs::path(temporary_) / name).string();
+    writeStack(path, part, extra);
+    std::error_code ec;
+    const auto size = fs::file_size(path, ec);
+    if (!ec) bytes_ += size;
+    parts_.push_back({partsFolderName(manifest_) + "/" + name, owned});
+}
+
+void PartWriter::commit(const StackInfo& info, int levels)
+{
+    if (parts_.empty()) throw FileError(manifest_, "nothing to write: no part holds a stored voxel");
+    MetaMap meta = stackMetadata(info, levels);
+    meta.insertMeta("exshade_parts", Int32Metadata(int(parts_.size())));
+    for (int i = 0; i < int(parts_.size()); ++i) {
+        meta.insertMeta(key(i, "file"), StringMetadata(parts_[size_t(i)].file));
+        meta.insertMeta(key(i, "min"), Vec3IMetadata(parts_[size_t(i)].owned.min().asVec3i()));
+        meta.insertMeta(key(i, "max"), Vec3IMetadata(parts_[size_t(i)].owned.max().asVec3i()));
+    }
+    // an older parts folder moves aside first, and goes once the new one is in place
+    std::error_code ec;
+    const std::string old = folder_ + ".old-" + std::to_string(::getpid());
+    const bool hadOld = fs::exists(folder_, ec);
+    if (hadOld) {
+        fs::remove_all(old, ec);
+        fs::rename(folder_, old, ec);
+        if (ec) throw FileError(manifest_, "cannot move the old parts folder " + folder_ + " aside: " + ec.message());
+    }
+    fs::rename(temporary_, folder_, ec);
+    if (ec) throw FileError(manifest_, "cannot move the parts into " + folder_ + ": " + ec.message());
+    committed_ = true;
+    try {
+        io::writeVdbAtomically(manifest_, GridCPtrVec{}, meta);
+    } catch (...) {
+        fs::remove_all(folder_, ec); // no manifest: no parts either
+        throw;
+    }
+    if (hadOld) fs::remove_all(old, ec);
+}
+
+bool isPartitioned(const MetaMap& meta) { return bool(meta["exshade_parts"]); }
+
+std::vector<Part> partsOf(const std::string& manifest, const MetaMap& meta)
+{
+    const auto count = meta.getMetadata<Int32Metadata>("exshade_parts");
+    if (!count) throw FileError(manifest, "exshade_parts is not an integer");
+    const int n = count->value();
+    if (n < 1 || n > kMaxParts)
+        throw FileError(manifest, "exshade_parts is " + std::to_string(n) + " (expected 1 .. " + std::to_string(kMaxParts) + ")");
+    const std::string folder = partsFolderName(manifest) + "/";
+    std::vector<Part> parts;
+    for (int i = 0; i < n; ++i) {
+        const auto file = meta.getMetadata<StringMetadata>(key(i, "file"));
+        const auto lo = meta.getMetadata<Vec3IMetadata>(key(i, "min"));
+        const auto hi = meta.getMetadata<Vec3IMetadata>(key(i, "max"));
+        if (!file || !lo || !hi)
+            throw FileError(manifest, "part " + std::to_string(i) + ": " + key(i, "file") + ", _min or _max is missing or of the wrong type");
+        const std::string& f = file->value();
+        // a part lies in the parts folder, named without a path: nothing else can be opened
+        const std::string base = f.substr(std::min(f.size(), folder.size()));
+        if (f.compare(0, folder.size(), folder) != 0 || base.empty() || base.find('/') != std::string::npos ||
+            base == "." || base == "..")
+            throw FileError(manifest, "part " + std::to_string(i) + ": '" + f.substr(0, 80) + "' is not a file in " + folder);
+        const CoordBBox box(Coord(lo->value()), Coord(hi->value()));
+        if (box.empty()) throw FileError(manifest, "part " + std::to_string(i) + ": its owned box is empty");
+        for (int j = 0; j < i; ++j)
+            if (parts[size_t(j)].owned.hasOverlap(box))
+                throw FileError(manifest, "parts " + std::to_string(j) + " and " + std::to_string(i) + " own overlapping boxes");
+        parts.push_back({f, box});
+    }
+    return parts;
+}
+
+std::string partPath(const std::string& manifest, const Part& part)
+{
+    return (split(manifest).first / part.file).string();
+}
+
+GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>& parts, const std::vector<std::string>& names,
+                           const std::vector<std::string>& optional)
+{
+    GridPtrVec whole(names.size());
+    std::vector<bool> present(names.size(), true);
+    for (size_t p = 0; p < parts.size(); ++p) {
+        const std::string path = partPath(manifest, parts[p]);
+        const std::string where = "part " + std::to_string(p) + " (" + parts[p].file + ")";
+        std::vector<std::string> want;
+        io::VdbContents listed;
+        try {
+            listed = io::readVdbMetadata(path);
+        } catch (const FileError& e) {
+            throw FileError(manifest, where + ": " + e.what());
+        }
+        for (size_t i = 0; i < names.size(); ++i) {
+            const bool has = std::any_of(listed.summary.grids.begin(), listed.summary.grids.end(),
+                                         [&](const auto& g) { return g.name == names[i]; });
+            const bool isOptional = std::find(optional.begin(), optional.end(), names[i]) != optional.end();
+            if (p == 0) present[i] = has || !isOptional;
+            if (present[i] && !has) throw FileError(manifest, where + ": grid '" + names[i] + "' is missing");
+            if (present[i]) want.push_back(names[i]);
+        }
+        GridPtrVec grids;
+        try {
+            grids = io::readVdbGrids(path, want);
+        } catch (const FileError& e) {
+            throw FileError(manifest, where + ": " + e.what());
+        }
+        size_t k = 0;
+        for (size_t i = 0; i < names.size(); ++i) {
+            if (!present[i]) continue;
+            GridBase::Ptr g = grids[k++];
+            if (g->transform() != grids[0]->transform())
+                throw FileError(manifest, where + ": grid '" + names[i] + "' is not on the transform of its part's '" +
+                                              want[0] + "' (a part holds every grid at one resolution)");
+            if (whole[i] && (g->type() != whole[i]->type() || g->transform() != whole[i]->transform()))
+                throw FileError(manifest, where + ": grid '" + names[i] + "' differs in type or transform from part 0's");
+            if (!clipAndMerge<FloatGrid>(whole[i], g, parts[p].owned) && !clipAndMerge<Vec3SGrid>(whole[i], g, parts[p].owned))
+                throw FileError(manifest, where + ": grid '" + names[i] + "' is neither a float nor a Vec3s grid");
+        }
+    }
+    return whole;
+}
+
+} // namespace exshade::stack

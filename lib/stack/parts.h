@@ -1,0 +1,69 @@
+// exshade/stack/parts.h — the partitioned stack: a stack written part by part, so that no process
+// holds all of it (see docs/STACK_FORMAT.md, "Partitioned stacks").
+// Contract: `NAME.vdb` is the manifest, a .vdb without grids whose file metadata is the stack's
+// (exshade_format_version and every other exshade_* key) plus exshade_parts, the part count, and
+// for each part i exshade_part_<i>_file (its path relative to the manifest's folder, inside
+// NAME.parts/) and exshade_part_<i>_min / _max (the index box it owns, inclusive). Each part file
+// is itself a stack: every grid on the density's transform, holding the part's owned box grown by
+// a one-voxel halo (what a trilinear sample at its faces reads). Owned boxes are disjoint; read
+// together (each grid clipped to its owned box and merged), the parts make the stack a whole prep
+// writes at the same precision. PartWriter writes the parts into a temporary folder and, on
+// commit, moves it into place and writes the manifest last (atomically), so a failure leaves
+// neither a manifest nor a parts folder. A manifest naming a missing, unreadable or inconsistent
+// part throws FileError naming the manifest, the part and the problem.
+#pragma once
+#include "stack/stack_file.h"
+#include <openvdb/openvdb.h>
+#include <string>
+#include <vector>
+
+namespace exshade::stack {
+
+/// One part of a partitioned stack: its file, relative to the manifest's folder, and the index
+/// box it owns.
+struct Part {
+    std::string file;
+    openvdb::CoordBBox owned;
+};
+
+/// At most this many parts in one manifest (a hostile count is refused before anything is read).
+inline constexpr int kMaxParts = 1 << 16;
+
+/// Writes a partitioned stack: the parts as they come, then the manifest.
+class PartWriter {
+public:
+    /// `manifest` is the stack's path (NAME.vdb); its folder must exist.
+    explicit PartWriter(std::string manifest);
+    ~PartWriter(); ///< removes what was written unless committed
+    PartWriter(const PartWriter&) = delete;
+    PartWriter& operator=(const PartWriter&) = delete;
+    /// Writes `part` (its grids already clipped to `owned` grown by the halo) as the next part.
+    void add(const Stack& part, const openvdb::CoordBBox& owned);
+    /// The parts folder into place, then the manifest with `info` and `levels`.
+    void commit(const StackInfo& info, int levels);
+    const std::vector<Part>& parts() const { return parts_; }
+    uint64_t bytes() const { return bytes_; } ///< of the part files so far
+
+private:
+    std::string manifest_, folder_, temporary_;
+    std::vector<Part> parts_;
+    uint64_t bytes_ = 0;
+    bool committed_ = false;
+};
+
+/// "NAME.parts" for "dir/NAME.vdb": the parts folder's name, relative to the manifest's folder.
+std::string partsFolderName(const std::string& manifest);
+/// Whether a stack file's metadata marks it as a manifest.
+bool isPartitioned(const openvdb::MetaMap& meta);
+/// The parts a manifest lists, checked: a count in [1, kMaxParts], each file a relative path
+/// inside the parts folder, each box non-empty, the boxes disjoint.
+std::vector<Part> partsOf(const std::string& manifest, const openvdb::MetaMap& meta);
+/// The part's file as a path to open.
+std::string partPath(const std::string& manifest, const Part& part);
+/// The grids `names` of every part, each clipped to its part's owned box, merged into one grid a
+/// name (in `names` order; the grid metadata of the first part). `optional` names may be absent
+/// from every part (they are then null); a required grid missing from a part throws FileError.
+openvdb::GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>& parts,
+                                    const std::vector<std::string>& names, const std::vector<std::string>& optional = {});
+
+} // namespace exshade::stack
