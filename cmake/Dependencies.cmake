@@ -10,6 +10,7 @@ find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED) # libcli11-dev: header-only, /usr/share/cmake/CLI11
+find_package(MPI REQUIRED COMPONENTS CXX) # libopenmpi-dev: the distributed prep (lib/distributed)
 # libcpp-httplib-dev: a compiled library; its .pc carries the feature macros it was built with
 # (OpenSSL, zlib, Brotli), which every file including httplib.h must define alike
 find_package(PkgConfig REQUIRED)

@@ -14,8 +14,10 @@ exshade_library(io SOURCES io/volume.cpp io/formats.cpp io/frame.cpp io/vdb_file
                 DEPS exshade_common OpenVDB::openvdb TBB::tbb exshade_nifti exshade_teem)
 exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_io)
-exshade_library(stack SOURCES stack/smooth.cpp stack/cascade.cpp stack/coarsen.cpp stack/stack_file.cpp stack/parts.cpp stack/prepare.cpp stack/inspect.cpp stack/load.cpp
+exshade_library(stack SOURCES stack/smooth.cpp stack/cascade.cpp stack/coarsen.cpp stack/stack_file.cpp stack/parts.cpp stack/partition.cpp stack/prepare.cpp stack/inspect.cpp stack/load.cpp
                 DEPS exshade_classify exshade_gradient)
+# MPI: the world a tool runs in and the distributed prep (initialised only under mpirun)
+exshade_library(distributed SOURCES distributed/world.cpp distributed/prep.cpp DEPS exshade_stack MPI::MPI_CXX)
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
 exshade_library(image SOURCES image/image_io.cpp image/look.cpp image/frame_attributes.cpp image/difference.cpp
                 DEPS exshade_io OpenEXR::OpenEXR PNG::PNG)

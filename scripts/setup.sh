@@ -14,6 +14,7 @@ PACKAGES=(
   mricron-data libvolpack1-dev invesalius-examples insighttoolkit5-examples
   python3-matplotlib
   libcpp-httplib-dev
+  libopenmpi-dev openmpi-bin
   chromium chromium-driver python3-selenium
 )
 

@@ -8,15 +8,15 @@
 
 namespace exshade {
 
-int runTool(const char* name, const std::function<int()>& body)
+int runTool(const char* name, const std::function<int()>& body, bool report)
 {
     try {
         return body();
     } catch (const UsageError& e) {
-        std::fprintf(stderr, "%s: error: %s\n", name, e.what());
+        if (report) std::fprintf(stderr, "%s: error: %s\n", name, e.what());
         return 2;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "%s: error: %s\n", name, e.what());
+        if (report) std::fprintf(stderr, "%s: error: %s\n", name, e.what());
         return 1;
     }
 }

@@ -12,7 +12,8 @@
 
 namespace exshade {
 
-int runTool(const char* name, const std::function<int()>& body);
+/// `report` false: the status only, no line (a distributed tool's ranks but one).
+int runTool(const char* name, const std::function<int()>& body, bool report = true);
 void requireDirectoryFor(const std::string& outputPath);
 /// Ends a tool whose every output is written and closed: flushes stdout and stderr and leaves
 /// with status 0 without running destructors, so the hundreds of MB of tree nodes a run holds

@@ -187,7 +187,11 @@ FileFacts describeFile(const std::string& path)
         const std::vector<Part> parts = partsOf(path, *meta);
         facts.parts = parts.size();
         std::vector<std::string> names;
-        for (const auto& g : exshade::io::readVdbMetadata(partPath(path, parts[0])).summary.grids) names.push_back(g.name);
+        try {
+            for (const auto& g : exshade::io::readVdbMetadata(partPath(path, parts[0])).summary.grids) names.push_back(g.name);
+        } catch (const FileError& e) {
+            throw FileError(path, "part 0 (" + parts[0].file + "): " + e.what());
+        }
         grids = std::make_shared<GridPtrVec>(readMergedGrids(path, parts, names));
     }
     for (auto it = meta->beginMeta(); it != meta->endMeta(); ++it)

@@ -45,11 +45,19 @@ bool clipAndMerge(GridBase::Ptr& whole, const GridBase::Ptr& part, const CoordBB
 
 std::string partsFolderName(const std::string& manifest) { return split(manifest).second; }
 
-PartWriter::PartWriter(std::string manifest) : manifest_(std::move(manifest))
+std::string partFileName(const std::string& manifest, long index)
+{
+    char name[32];
+    std::snprintf(name, sizeof name, "part-%05ld.vdb", index);
+    return partsFolderName(manifest) + "/" + name;
+}
+
+PartWriter::PartWriter(std::string manifest, const std::string& tag, bool owns) : manifest_(std::move(manifest)), owns_(owns)
 {
     const auto [dir, name] = split(manifest_);
     folder_ = (dir / name).string();
-    temporary_ = (dir / (name + ".tmp-" + std::to_string(::getpid()))).string();
+    temporary_ = (dir / (name + ".tmp-" + (tag.empty() ? std::to_string(::getpid()) : tag))).string();
+    if (!owns_) return;
     std::error_code ec;
     fs::remove_all(temporary_, ec);
     if (!fs::create_directory(temporary_, ec) || ec)
@@ -58,29 +66,35 @@ PartWriter::PartWriter(std::string manifest) : manifest_(std::move(manifest))
 
 PartWriter::~PartWriter()
 {
-    if (committed_) return;
+    if (committed_ || !owns_) return;
     std::error_code ec;
     fs::remove_all(temporary_, ec);
 }
 
-void PartWriter::add(const Stack& part, const CoordBBox& owned)
+void PartWriter::add(const Stack& part, const CoordBBox& owned, long index)
 {
     if (committed_) throw Error("internal: PartWriter::add after commit");
-    char name[32];
-    std::snprintf(name, sizeof name, "part-%05d.vdb", int(parts_.size()));
+    const std::string file = partFileName(manifest_, index < 0 ? long(parts_.size()) : index);
     MetaMap extra;
     extra.insertMeta("exshade_part_min", Vec3IMetadata(owned.min().asVec3i()));
     extra.insertMeta("exshade_part_max", Vec3IMetadata(owned.max().asVec3i()));
-    const std::string path = (fs::path(temporary_) / name).string();
+    const std::string path = (fs::path(temporary_) / fs::path(file).filename()).string();
     writeStack(path, part, extra);
     std::error_code ec;
     const auto size = fs::file_size(path, ec);
     if (!ec) bytes_ += size;
-    parts_.push_back({partsFolderName(manifest_) + "/" + name, owned});
+    parts_.push_back({file, owned});
+}
+
+void PartWriter::setParts(std::vector<Part> parts, uint64_t bytes)
+{
+    parts_ = std::move(parts);
+    bytes_ = bytes;
 }
 
 void PartWriter::commit(const StackInfo& info, int levels)
 {
+    if (!owns_) throw Error("internal: PartWriter::commit by a writer that does not own the folder");
     if (parts_.empty()) throw FileError(manifest_, "nothing to write: no part holds a stored voxel");
     MetaMap meta = stackMetadata(info, levels);
     meta.insertMeta("exshade_parts", Int32Metadata(int(parts_.size())));
@@ -89,25 +103,48 @@ void PartWriter::commit(const StackInfo& info, int levels)
         meta.insertMeta(key(i, "min"), Vec3IMetadata(parts_[size_t(i)].owned.min().asVec3i()));
         meta.insertMeta(key(i, "max"), Vec3IMetadata(parts_[size_t(i)].owned.max().asVec3i()));
     }
-    // an older parts folder moves aside first, and goes once the new one is in place
+    // an older stack of this name (its manifest and parts) moves aside first, is restored if the
+    // new one cannot take its place, and goes once it has
     std::error_code ec;
-    const std::string old = folder_ + ".old-" + std::to_string(::getpid());
-    const bool hadOld = fs::exists(folder_, ec);
-    if (hadOld) {
-        fs::remove_all(old, ec);
-        fs::rename(folder_, old, ec);
-        if (ec) throw FileError(manifest_, "cannot move the old parts folder " + folder_ + " aside: " + ec.message());
+    const std::string suffix = ".old-" + std::to_string(::getpid());
+    const std::string oldFolder = folder_ + suffix, oldManifest = manifest_ + suffix;
+    const bool hadFolder = fs::exists(folder_, ec), hadManifest = fs::exists(manifest_, ec);
+    const auto restore = [&] {
+        std::error_code e;
+        if (hadFolder) fs::rename(oldFolder, folder_, e);
+        if (hadManifest) fs::rename(oldManifest, manifest_, e);
+    };
+    if (hadManifest) {
+        fs::rename(manifest_, oldManifest, ec);
+        if (ec) throw FileError(manifest_, "cannot move the old manifest aside: " + ec.message());
+    }
+    if (hadFolder) {
+        fs::remove_all(oldFolder, ec);
+        fs::rename(folder_, oldFolder, ec);
+        if (ec) {
+            const std::string why = ec.message();
+            restore();
+            throw FileError(manifest_, "cannot move the old parts folder " + folder_ + " aside: " + why);
+        }
     }
     fs::rename(temporary_, folder_, ec);
-    if (ec) throw FileError(manifest_, "cannot move the parts into " + folder_ + ": " + ec.message());
-    committed_ = true;
+    if (ec) {
+        const std::string why = ec.message();
+        restore();
+        throw FileError(manifest_, "cannot move the parts into " + folder_ + ": " + why);
+    }
     try {
         io::writeVdbAtomically(manifest_, GridCPtrVec{}, meta);
     } catch (...) {
-        fs::remove_all(folder_, ec); // no manifest: no parts either
+        std::error_code e;
+        fs::remove_all(folder_, e); // no manifest: no parts either
+        restore();
+        committed_ = true; // the temporary folder is gone (it became folder_)
         throw;
     }
-    if (hadOld) fs::remove_all(old, ec);
+    committed_ = true;
+    if (hadFolder) fs::remove_all(oldFolder, ec);
+    if (hadManifest) fs::remove(oldManifest, ec);
 }
 
 bool isPartitioned(const MetaMap& meta) { return bool(meta["exshade_parts"]); }
@@ -153,6 +190,8 @@ GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>&
 {
     GridPtrVec whole(names.size());
     std::vector<bool> present(names.size(), true);
+    const uint64_t limit = io::memoryLimitBytes();
+    uint64_t held = 0; // the memory of the grids read so far
     for (size_t p = 0; p < parts.size(); ++p) {
         const std::string path = partPath(manifest, parts[p]);
         const std::string where = "part " + std::to_string(p) + " (" + parts[p].file + ")";
@@ -171,12 +210,23 @@ GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>&
             if (present[i] && !has) throw FileError(manifest, where + ": grid '" + names[i] + "' is missing");
             if (present[i]) want.push_back(names[i]);
         }
+        {
+            // the part's own record of its box must be the manifest's
+            const auto lo = listed.metadata ? listed.metadata->getMetadata<Vec3IMetadata>("exshade_part_min") : nullptr;
+            const auto hi = listed.metadata ? listed.metadata->getMetadata<Vec3IMetadata>("exshade_part_max") : nullptr;
+            if (!lo || !hi || CoordBBox(Coord(lo->value()), Coord(hi->value())) != parts[p].owned)
+                throw FileError(manifest, where + ": its exshade_part_min / _max are missing or not the manifest's box");
+        }
         GridPtrVec grids;
         try {
             grids = io::readVdbGrids(path, want);
         } catch (const FileError& e) {
             throw FileError(manifest, where + ": " + e.what());
         }
+        for (const auto& g : grids) held += g->memUsage();
+        if (held > limit)
+            throw FileError(manifest, "its parts need more than the " + std::to_string(limit >> 20) +
+                                          " MiB memory limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB), at " + where);
         size_t k = 0;
         for (size_t i = 0; i < names.size(); ++i) {
             if (!present[i]) continue;

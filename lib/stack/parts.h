@@ -8,8 +8,9 @@
 // a one-voxel halo (what a trilinear sample at its faces reads). Owned boxes are disjoint; read
 // together (each grid clipped to its owned box and merged), the parts make the stack a whole prep
 // writes at the same precision. PartWriter writes the parts into a temporary folder and, on
-// commit, moves it into place and writes the manifest last (atomically), so a failure leaves
-// neither a manifest nor a parts folder. A manifest naming a missing, unreadable or inconsistent
+// commit, moves it into place and writes the manifest last (atomically; an older stack of the
+// name is moved aside first and restored if that fails), so a failure leaves neither a new
+// manifest nor a parts folder. A manifest naming a missing, unreadable or inconsistent
 // part throws FileError naming the manifest, the part and the problem.
 #pragma once
 #include "stack/stack_file.h"
@@ -27,19 +28,26 @@ struct Part {
 };
 
 /// At most this many parts in one manifest (a hostile count is refused before anything is read).
-inline constexpr int kMaxParts = 1 << 16;
+inline constexpr int kMaxParts = 1 << 14;
 
 /// Writes a partitioned stack: the parts as they come, then the manifest.
 class PartWriter {
 public:
-    /// `manifest` is the stack's path (NAME.vdb); its folder must exist.
-    explicit PartWriter(std::string manifest);
-    ~PartWriter(); ///< removes what was written unless committed
+    /// `manifest` is the stack's path (NAME.vdb); its folder must exist. The temporary parts
+    /// folder is NAME.parts.tmp-TAG (TAG: this process's id when empty); the writer that `owns`
+    /// it makes it, and removes it unless committed; the others (a distributed prep's further
+    /// ranks, on a shared file system) write their parts into it and leave it to the owner.
+    explicit PartWriter(std::string manifest, const std::string& tag = "", bool owns = true);
+    ~PartWriter();
     PartWriter(const PartWriter&) = delete;
     PartWriter& operator=(const PartWriter&) = delete;
-    /// Writes `part` (its grids already clipped to `owned` grown by the halo) as the next part.
-    void add(const Stack& part, const openvdb::CoordBBox& owned);
-    /// The parts folder into place, then the manifest with `info` and `levels`.
+    /// Writes `part` (its grids already clipped to `owned` grown by the halo) as part-NNNNN.vdb,
+    /// NNNNN being `index` (the next number when negative).
+    void add(const Stack& part, const openvdb::CoordBBox& owned, long index = -1);
+    /// The parts every writer wrote into the folder (a distributed prep's ranks), and their
+    /// bytes, for the owner's manifest: they replace this writer's list.
+    void setParts(std::vector<Part> parts, uint64_t bytes);
+    /// The parts folder into place, then the manifest with `info` and `levels` (the owner only).
     void commit(const StackInfo& info, int levels);
     const std::vector<Part>& parts() const { return parts_; }
     uint64_t bytes() const { return bytes_; } ///< of the part files so far
@@ -48,11 +56,13 @@ private:
     std::string manifest_, folder_, temporary_;
     std::vector<Part> parts_;
     uint64_t bytes_ = 0;
-    bool committed_ = false;
+    bool owns_ = true, committed_ = false;
 };
 
 /// "NAME.parts" for "dir/NAME.vdb": the parts folder's name, relative to the manifest's folder.
 std::string partsFolderName(const std::string& manifest);
+/// "NAME.parts/part-NNNNN.vdb": part `index`'s file, relative to the manifest's folder.
+std::string partFileName(const std::string& manifest, long index);
 /// Whether a stack file's metadata marks it as a manifest.
 bool isPartitioned(const openvdb::MetaMap& meta);
 /// The parts a manifest lists, checked: a count in [1, kMaxParts], each file a relative path
@@ -62,7 +72,9 @@ std::vector<Part> partsOf(const std::string& manifest, const openvdb::MetaMap& m
 std::string partPath(const std::string& manifest, const Part& part);
 /// The grids `names` of every part, each clipped to its part's owned box, merged into one grid a
 /// name (in `names` order; the grid metadata of the first part). `optional` names may be absent
-/// from every part (they are then null); a required grid missing from a part throws FileError.
+/// from every part (they are then null); a required grid missing from a part, a part whose own
+/// box is not the manifest's, or parts that together exceed the memory limit (checked as each is
+/// read) throw FileError.
 openvdb::GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>& parts,
                                     const std::vector<std::string>& names, const std::vector<std::string>& optional = {});
 

@@ -192,47 +192,62 @@ PrepResult prepare(io::Volume volume, const PrepOptions& o)
     return r;
 }
 
-namespace {
-
-/// What every brick of a prep in bricks shares: the global choices, the smoothing with its scale
-/// resolved, how far around a brick its sets must be right, and the bricks.
-struct BrickPlan {
-    classify::Choice choice;
-    SmoothOptions smooth;
-    openvdb::Coord margin;
-    int radius = 0;
-    std::vector<openvdb::CoordBBox> boxes;
-};
-
-BrickPlan planBricks(const io::Volume& volume, const PrepOptions& o, int brickSize)
+PartPlan planFor(const classify::Choice& choice, const openvdb::math::Transform& transform,
+                 const std::optional<openvdb::CoordBBox>& dataBox, const PrepOptions& o, std::vector<openvdb::CoordBBox> boxes)
 {
     o.validate();
-    if (brickSize < 8 || brickSize % 8) throw UsageError("the brick size must be a positive multiple of 8");
     if (o.smooth.filter == Filter::GaussianDirect)
         throw UsageError("--filter " + filterName(o.smooth.filter) + " has no reach: it runs on the whole volume only");
-    BrickPlan b;
+    PartPlan b;
+    b.choice = choice;
     b.radius = gradient::estimatorRadius(o.estimator);
-    auto copts = o.classify;
-    copts.estimatorRadius = b.radius;
-    b.choice = classify::choose(volume, copts);
-    // how far around a brick its sets must be right: what the cascade reads, and the dilations
-    // that make N and D
     CascadeInput reachOf;
     reachOf.estimator = o.estimator;
     // on a copy of the source's transform, as the stored density's is (a copied map's voxel size
     // may differ in the last bit, and with it the scale the whole prep records)
-    const openvdb::math::Transform::Ptr stored = volume.density->transform().copy();
-    reachOf.smooth = resolvedSmoothing(o.smooth, b.choice.visibleBox, volume.dataBox, *stored);
+    const openvdb::math::Transform::Ptr stored = transform.copy();
+    reachOf.smooth = resolvedSmoothing(o.smooth, choice.visibleBox, dataBox, *stored);
     b.smooth = reachOf.smooth;
     b.margin = *cascadeReach(reachOf, stored->voxelSize()) + openvdb::Coord(1 + std::max(1, b.radius));
-    // D, what the stack stores, lies within V's box grown by 1 + the estimator's radius
-    b.boxes = brickBoxes(grownVisibleBox(b.choice.visibleBox, 1 + std::max(1, b.radius), volume.dataBox), brickSize);
+    b.boxes = std::move(boxes);
     return b;
 }
 
+classify::Choice chooseFor(const io::Volume& volume, const PrepOptions& o)
+{
+    o.validate();
+    auto copts = o.classify;
+    copts.estimatorRadius = gradient::estimatorRadius(o.estimator);
+    return classify::choose(volume, copts);
+}
+
+openvdb::CoordBBox storedBounds(const classify::Choice& choice, const std::optional<openvdb::CoordBBox>& dataBox, const PrepOptions& o)
+{
+    // D lies within V's box grown by 1 + the estimator's radius
+    return grownVisibleBox(choice.visibleBox, 1 + std::max(1, gradient::estimatorRadius(o.estimator)), dataBox);
+}
+
+PartPlan planCubes(const io::Volume& volume, const PrepOptions& o, int size)
+{
+    o.validate();
+    if (size < 8 || size % 8) throw UsageError("the brick size must be a positive multiple of 8");
+    if (o.smooth.filter == Filter::GaussianDirect)
+        throw UsageError("--filter " + filterName(o.smooth.filter) + " has no reach: it runs on the whole volume only");
+    const classify::Choice choice = chooseFor(volume, o);
+    return planFor(choice, volume.density->transform(), volume.dataBox, o,
+                   brickBoxes(storedBounds(choice, volume.dataBox, o), size));
+}
+
+openvdb::CoordBBox partRegion(const PartPlan& plan, const openvdb::CoordBBox& box)
+{
+    return openvdb::CoordBBox(box.min() - plan.margin - openvdb::Coord(1), box.max() + plan.margin + openvdb::Coord(1));
+}
+
+namespace {
+
 /// One brick: V, N and D from the source within `box` grown by the plan's margin, and the
 /// cascade over `box`; the sets clipped to `box`.
-std::pair<classify::Result, Cascade> prepareBrick(const io::Volume& volume, const PrepOptions& o, const BrickPlan& b,
+std::pair<classify::Result, Cascade> prepareBrick(const io::Volume& volume, const PrepOptions& o, const PartPlan& b,
                                                  const openvdb::CoordBBox& box)
 {
     const openvdb::CoordBBox region(box.min() - b.margin, box.max() + b.margin);
@@ -252,7 +267,7 @@ PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int b
     PrepResult r;
     Timer t;
     auto lap = [&](const std::string& stage) { r.times.push_back({stage, t.seconds(), peakMemoryBytes()}); t.reset(); };
-    const BrickPlan b = planBricks(volume, o, brickSize);
+    const PartPlan b = planCubes(volume, o, brickSize);
     // N is V dilated by one voxel: at most 27 times V, and within V's box grown by one
     checkMemory(volume, std::min(27.0 * double(b.choice.visibleCount), double(grownVisibleBox(b.choice.visibleBox, 1, volume.dataBox).volume())), o);
     Cascade normals;
@@ -270,22 +285,23 @@ PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& o, int b
     return r;
 }
 
-PrepResult prepareInParts(const io::Volume& volume, const PrepOptions& o, int partSize,
-                          const std::function<void(Stack&& part, const openvdb::CoordBBox& owned)>& onPart)
+PrepResult prepareParts(const io::Volume& volume, const PrepOptions& o, const PartPlan& b, const std::vector<size_t>& which,
+                        const std::function<void(Stack&& part, const openvdb::CoordBBox& owned, size_t index)>& onPart)
 {
     if (o.fullResolution) throw UsageError("--full-resolution applies to a stack written whole, not in parts");
     PrepResult r;
     Timer t;
-    const BrickPlan b = planBricks(volume, o, partSize);
-    // a part holds at most its box grown by the margin: the bound of what it computes at once
-    double held = 1.0;
-    for (int a = 0; a < 3; ++a) held *= double(partSize + 2 + 2 * b.margin[a]);
-    checkMemory(volume, held, o);
+    // a part computes N within at most its region at once (and N is V dilated by one voxel: at
+    // most 27 times V): the bound of what it holds
+    double largest = 0.0;
+    for (const size_t i : which) largest = std::max(largest, double(partRegion(b, b.boxes.at(i)).volume()));
+    checkMemory(volume, std::min(largest, 27.0 * double(b.choice.visibleCount)), o);
     const classify::Result none{b.choice, {}};
     fillInfo(r.stack.info, volume, none, o, b.smooth.scale);
     r.stack.info.halfNormals = true;
     r.classification = none;
-    for (const auto& box : b.boxes) {
+    for (const size_t i : which) {
+        const openvdb::CoordBBox& box = b.boxes[i];
         // the part's owned box grown by the halo a trilinear sample at its faces reads
         openvdb::CoordBBox held = box;
         held.expand(1);
@@ -304,16 +320,28 @@ PrepResult prepareInParts(const io::Volume& volume, const PrepOptions& o, int pa
             return g;
         };
         if (o.keepGradient && !part.gradient) part.gradient = empty("gradient", openvdb::VEC_COVARIANT);
-        for (int i = int(part.levels.size()); i < o.smooth.levels; ++i)
-            part.levels.push_back(empty("normal_level_" + std::to_string(i), openvdb::VEC_COVARIANT_NORMALIZE));
+        for (int l = int(part.levels.size()); l < o.smooth.levels; ++l)
+            part.levels.push_back(empty("normal_level_" + std::to_string(l), openvdb::VEC_COVARIANT_NORMALIZE));
         fillInfo(part.info, volume, sets, o, b.smooth.scale);
         part.info.halfNormals = true;
         // half only where that is lossless: the values are those of the whole stack either way
         part.info.half = o.half || (!o.keepGradient && exactInHalf(*part.density));
-        onPart(std::move(part), box);
+        onPart(std::move(part), box, i);
     }
-    r.times.push_back({"classify, gradient and smooth in parts of " + std::to_string(partSize), t.seconds(), peakMemoryBytes()});
+    r.times.push_back({"classify, gradient and smooth in parts", t.seconds(), peakMemoryBytes()});
     return r;
+}
+
+PrepResult prepareInParts(const io::Volume& volume, const PrepOptions& o, int partSize,
+                          const std::function<void(Stack&& part, const openvdb::CoordBBox& owned)>& onPart)
+{
+    if (o.fullResolution) throw UsageError("--full-resolution applies to a stack written whole, not in parts");
+    const PartPlan plan = planCubes(volume, o, partSize);
+    std::vector<size_t> all(plan.boxes.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    return prepareParts(volume, o, plan, all, [&](Stack&& part, const openvdb::CoordBBox& owned, size_t) {
+        onPart(std::move(part), owned);
+    });
 }
 
 PrepResult prepareFile(const std::string& input, const PrepOptions& o)

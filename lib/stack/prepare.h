@@ -60,12 +60,41 @@ PrepResult prepare(io::Volume volume, const PrepOptions& options);
 /// has no reach, is a UsageError. The decomposition a distributed prep runs; on one machine
 /// it costs each brick's margin again.
 PrepResult prepareInBricks(const io::Volume& volume, const PrepOptions& options, int brickSize);
-/// prepareInBricks' bricks of `partSize` voxels handed to `onPart` one at a time instead of
-/// merged, so only one is held: each a stack (metadata included) of the brick's owned box grown
-/// by a one-voxel halo, its levels at the density's resolution (no coarsening: as --coarse-bound 0)
-/// and its normals half on disk; bricks with no stored voxel are skipped. The result holds the
-/// stack's metadata (for the manifest, stack/parts.h) and the global choices, no grids.
-/// Read together, the parts make prepare()'s stack at --coarse-bound 0 (test_parts).
+/// What every part of a prep in bricks or parts shares: the global choices, the smoothing with
+/// its scale resolved, how far around a part its sets must be right (the cascade's reach and the
+/// dilations that make N and D), and the parts' owned boxes (disjoint, faces on multiples of 8).
+struct PartPlan {
+    classify::Choice choice;
+    SmoothOptions smooth;
+    openvdb::Coord margin;
+    int radius = 0;
+    std::vector<openvdb::CoordBBox> boxes;
+};
+/// The global choices over the whole source (classify::choose with the estimator's radius).
+classify::Choice chooseFor(const io::Volume& volume, const PrepOptions& options);
+/// The box that holds every voxel the stack stores (D): V's box grown by 1 + the estimator's radius.
+openvdb::CoordBBox storedBounds(const classify::Choice& choice, const std::optional<openvdb::CoordBBox>& dataBox,
+                                const PrepOptions& options);
+/// The plan for given choices and boxes; `transform` and `dataBox` are the whole source's (a rank
+/// of a distributed prep holds only its region of the source). UsageError for gaussian-direct.
+PartPlan planFor(const classify::Choice& choice, const openvdb::math::Transform& transform,
+                 const std::optional<openvdb::CoordBBox>& dataBox, const PrepOptions& options,
+                 std::vector<openvdb::CoordBBox> boxes);
+/// The choices, then cubes of `size` voxels (a multiple of 8) over storedBounds (brickBoxes).
+PartPlan planCubes(const io::Volume& volume, const PrepOptions& options, int size);
+/// The source region part `box` reads: the box grown by the halo and the margin. A source right
+/// within it (the whole one, or a copy clipped to it) gives the part exactly.
+openvdb::CoordBBox partRegion(const PartPlan& plan, const openvdb::CoordBBox& box);
+/// The parts `which` of the plan handed to `onPart` one at a time, so only one is held: each a
+/// stack (metadata included) of its owned box grown by a one-voxel halo, its levels at the
+/// density's resolution (no coarsening: as --coarse-bound 0) and its normals half on disk;
+/// parts with no stored voxel are skipped. `volume` must be right within each part's region.
+/// The result holds the stack's metadata (for the manifest, stack/parts.h) and the choices, no
+/// grids. Read together, all parts make prepare()'s stack at --coarse-bound 0 (test_parts).
+PrepResult prepareParts(const io::Volume& volume, const PrepOptions& options, const PartPlan& plan,
+                        const std::vector<size_t>& which,
+                        const std::function<void(Stack&& part, const openvdb::CoordBBox& owned, size_t index)>& onPart);
+/// prepareParts over every part of planCubes(volume, options, partSize).
 PrepResult prepareInParts(const io::Volume& volume, const PrepOptions& options, int partSize,
                           const std::function<void(Stack&& part, const openvdb::CoordBBox& owned)>& onPart);
 /// Imports `input` and runs every stage.

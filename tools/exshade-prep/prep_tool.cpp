@@ -6,6 +6,7 @@
 #include "common/parse.h"
 #include "common/progress.h"
 #include "common/tool.h"
+#include "distributed/prep.h"
 #include "stack/parts.h"
 #include <cmath>
 #include <cstdio>
@@ -104,6 +105,9 @@ cli::CommandLine commandLine(Cli& c)
                                   "(a multiple of 8), one file each in STACK.parts/ beside STACK.vdb, which lists them; "
                                   "memory follows a part, not the volume; levels stay at the density's resolution "
                                   "(docs/STACK_FORMAT.md)", c.partSize, 0, 1 << 20);
+    cl.number("--parts", "K", "write a partitioned stack of K parts, a k-d partition balanced by visible voxels; "
+                              "under mpirun the ranks prepare them side by side (default there: one a rank; "
+                              "docs/STACK_FORMAT.md)", c.parts, 0, stack::kMaxParts);
     cl.flag("--gradient", "store the gradient grid too (the renderer does not read it)", c.prep.keepGradient);
     cl.number("--threads", "N", "worker threads, 0 = all cores", c.prep.threads, 0, 1024);
     cl.flag("--verbose", "print each stage's time and the peak memory", c.verbose);
@@ -132,6 +136,18 @@ Cli parse(int argc, char** argv)
     if (c.prep.classify.threshold && c.prep.classify.range) throw UsageError("--threshold and --range exclude each other");
     if (c.partSize && (c.partSize < 8 || c.partSize % 8))
         throw UsageError("--part-size must be a positive multiple of 8, not " + std::to_string(c.partSize));
+    if (c.partSize && c.parts) throw UsageError("--part-size and --parts exclude each other");
+    // under mpirun the stack is partitioned, as with --parts
+    const bool kd = c.parts || distributed::launched();
+    const std::string kdName = c.parts ? "--parts" : "a prep under mpirun";
+    if (kd && c.prep.fullResolution)
+        throw UsageError(kdName + " and --full-resolution exclude each other (a partitioned stack's levels are at full "
+                         "resolution, its normals half)");
+    if (kd && c.prep.smooth.filter == stack::Filter::GaussianDirect)
+        throw UsageError(kdName + ": --filter " + stack::filterName(c.prep.smooth.filter) + " has no reach: it runs on "
+                         "the whole volume only");
+    if (c.partSize && distributed::launched())
+        throw UsageError("--part-size is for one process: under mpirun the parts are a k-d partition (--parts)");
     if (c.partSize && c.prep.fullResolution)
         throw UsageError("--part-size and --full-resolution exclude each other (a partitioned stack's levels are at full "
                          "resolution, its normals half)");
@@ -199,13 +215,42 @@ int runInParts(const Cli& cli)
     exitDone();
 }
 
+/// --parts, or under mpirun: the distributed prep; rank 0 prints.
+int runDistributed(const Cli& cli, const distributed::World& world)
+{
+    Timer total;
+    const auto r = distributed::prepare(world, cli.input, cli.output, cli.prep, cli.parts,
+                                        std::string("exshade-prep ") + EXSHADE_VERSION, cli.commandLine);
+    if (world.rank() != 0 || cli.quiet) return 0;
+    const auto& c = r.result.classification;
+    std::printf("%s: %s -> %s (%zu parts in %s/, %d rank(s))\n", "exshade-prep", cli.input.c_str(), cli.output.c_str(),
+                r.parts, stack::partsFolderName(cli.output).c_str(), world.size());
+    std::printf("  world frame    %s (from %s)\n", r.result.stack.info.frame.c_str(), r.result.stack.info.frameSource.c_str());
+    std::printf("  visible        %llu voxels with value in [%g, %s] (%s)\n", (unsigned long long)c.visibleCount, c.lo,
+                std::isfinite(c.hi) ? std::to_string(c.hi).c_str() : "inf", c.rule.c_str());
+    std::printf("  stored         density %llu voxels, normals %llu voxels, halos included\n",
+                (unsigned long long)r.densityVoxels, (unsigned long long)r.normalVoxels);
+    std::printf("  file           %s in parts, %.1f bytes per stored normal voxel\n", formatBytes(double(r.bytes)).c_str(),
+                r.normalVoxels > 0 ? double(r.bytes) / double(r.normalVoxels) : 0.0);
+    if (cli.verbose) {
+        std::printf("  sent           %s at most to one rank (its region of the source)\n", formatBytes(double(r.sourceBytes)).c_str());
+        for (const auto& t : r.times)
+            std::printf("  time %-24s %8.3f s  (peak memory of a rank by then %s)\n", t.stage.c_str(), t.seconds,
+                        formatBytes(double(t.peakBytes)).c_str());
+        std::printf("  time %-24s %8.3f s\n", "total", total.seconds());
+    }
+    return 0;
+}
+
 } // namespace
 
-int run(const Cli& cli)
+int run(const Cli& cli, const distributed::World& world)
 {
     if (!cli.help.empty()) { std::fputs(cli.help.c_str(), stdout); return 0; }
     openvdb::initialize();
     const ThreadLimit threads(cli.prep.threads);
+    // (distributed: every rank checks, in step with the others)
+    if (world.distributed() || cli.parts) return runDistributed(cli, world);
     requireDirectoryFor(cli.output); // fail on an unwritable output before doing the work
     if (cli.partSize) return runInParts(cli);
     Timer total;
@@ -252,9 +297,9 @@ int run(const Cli& cli)
     exitDone(); // every output written: no teardown
 }
 
-int run(int argc, char** argv)
+int run(int argc, char** argv, const distributed::World& world)
 {
-    return run(parse(argc, argv));
+    return run(parse(argc, argv), world);
 }
 
 } // namespace exshade::tools::prep

@@ -9,6 +9,7 @@
 // errors to the exit status.
 #pragma once
 #include "common/cli.h"
+#include "distributed/world.h"
 #include "stack/prepare.h"
 #include <string>
 
@@ -19,6 +20,7 @@ struct Cli {
     std::string input, output;
     stack::PrepOptions prep;
     int partSize = 0; ///< > 0: write a partitioned stack, prepared in parts of this many voxels a side
+    int parts = 0;    ///< > 0: a partitioned stack of this many k-d parts (under mpirun: 0 is one a rank)
     bool verbose = false, quiet = false;
     std::string help; ///< the --help text, when it was asked for
     std::string commandLine;
@@ -31,9 +33,11 @@ cli::CommandLine commandLine(Cli& c);
 /// was given.
 Cli parse(int argc, char** argv);
 
-/// The tool on a parsed command line (see the contract above).
-int run(const Cli& cli);
-/// run(parse(argc, argv)).
-int run(int argc, char** argv);
+/// The tool on a parsed command line (see the contract above); under mpirun (world.distributed())
+/// or with --parts, the distributed prep (distributed/prep.h): every rank runs it, rank 0 prints,
+/// and it returns 0 instead of ending the process, so that MPI is finalized.
+int run(const Cli& cli, const distributed::World& world);
+/// run(parse(argc, argv), world).
+int run(int argc, char** argv, const distributed::World& world);
 
 } // namespace exshade::tools::prep
