@@ -29,7 +29,7 @@ std::string encode(const GridCPtrVec& grids, const MetaMap& meta)
 std::pair<GridPtrVecPtr, MetaMap::Ptr> decode(const std::string& bytes)
 {
     std::istringstream is(bytes, std::ios_base::binary);
-    openvdb::io::Stream stream(is);
+    openvdb::io::Stream stream(is, /*delayLoad=*/false); // (delayed loading would copy it to a temporary file)
     return {stream.getGrids(), stream.getMetadata()};
 }
 
@@ -229,8 +229,13 @@ PrepRun prepare(const World& world, const std::string& input, const std::string&
             return encode(GridCPtrVec{regionOf(*source.density, theirs)}, MetaMap());
         }, root);
         sent = bytes.size();
-        if (isRoot) source.density = regionOf(*source.density, region);
-        else source.density = GridBase::grid<FloatGrid>(decode(bytes).first->at(0));
+        if (isRoot) {
+            // (its source as it is when its region holds all of it: one rank)
+            if (!region.isInside(source.density->evalActiveVoxelBoundingBox()))
+                source.density = regionOf(*source.density, region);
+        } else {
+            source.density = GridBase::grid<FloatGrid>(decode(bytes).first->at(0));
+        }
         if (!source.density) throw Error("internal: a source region that is not a float grid");
     });
     run.sourceBytes = world.maximum(sent);

@@ -253,7 +253,11 @@ std::pair<classify::Result, Cascade> prepareBrick(const io::Volume& volume, cons
     const openvdb::CoordBBox region(box.min() - b.margin, box.max() + b.margin);
     classify::Result part{b.choice, classify::sets(volume, b.choice, b.radius, region)};
     const CascadeInput in = cascadeInput(part, volume.dataBox, o);
-    Cascade normals = cascade(in, box);
+    // a box that holds all of N (one part, or one rank's): the whole cascade, the same values
+    // without the brick's clipping
+    const openvdb::CoordBBox nBox = part.normals->evalActiveVoxelBoundingBox();
+    const bool all = !nBox.empty() && box.isInside(nBox);
+    Cascade normals = all ? cascade(in) : cascade(in, box);
     part.visible->tree().clip(box);
     part.normals->tree().clip(box);
     part.density->tree().clip(box);
