@@ -5,6 +5,8 @@
 # largest peak resident memory of a rank (a distributed prep prints it: the maximum over ranks).
 # mpirun's own start (about 0.3 s) is not in "time total"; the wall time of each command is
 # printed beside it. Ranks beyond the 2 cores are oversubscribed: time then measures overhead.
+# --bind-to none: each rank's threads may use every core (bound, a rank gets one core and TBB one
+# thread).
 #   tests/bench/prep_ranks.sh [INPUT [ROUNDS [RANKS...]]]   (default ch2better.nii.gz, 3, 1 2 4)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -24,7 +26,7 @@ run() { # NAME COMMAND...
   peak[$name]+="$(grep -E 'peak memory' <<<"$log" | tail -1 | sed -E 's/.* ([0-9.]+) (KiB|MiB|GiB)\)?$/\1 \2/' | mib) "
   wall[$name]+="$(echo "$e - $s" | bc -l) "
 }
-mpi=(mpirun --allow-run-as-root --oversubscribe --mca btl self,vader)
+mpi=(mpirun --allow-run-as-root --oversubscribe --bind-to none --mca btl self,vader)
 names=(whole whole-cb0)
 for r in "${ranks[@]}"; do names+=("ranks-$r"); done
 for ((k = 0; k < rounds; k++)); do

@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""The model of a distributed exshade-prep at 16 to 1024 ranks (docs/SCALING.md), fed by figures
+measured on this machine (each with the command that measured it), and a chart of it.
+
+    /usr/bin/python3 tests/bench/scaling_model.py [CHART.png]
+
+Assumptions (documented in docs/SCALING.md): one rank a node of CORES cores; k-d parts near cubes
+of side s = (box / R)^(1/3); a part computes its box grown by the margin m on each side, so its
+work and memory grow by ((s + 2m) / s)^3; rank 0 reads the input alone and sends each rank its
+region (4 bytes a voxel, uncompressed: an upper bound) one after the other over a link of
+BANDWIDTH; the gather and the manifest cost latency only.
+"""
+import sys
+
+CORES = 32             # cores a node
+BANDWIDTH = 10e9       # bytes/s, rank 0's link
+LATENCY = 2e-6         # s a message
+
+# measured here (2 cores): tests/bench/prep_ranks.sh ch2better.nii.gz 3 (one process), the
+# normal set N and its bounding box from exshade-inspect, the reach from build/tests/bench_bricks
+# (29 at 0.5 mm; the 0.25 mm reach is twice that: the same world sigmas in voxels of half the size)
+HERE_CORES = 2
+WHOLE_SECONDS_PER_N = 21.07 / 14.0e6      # ch2better: 21.07 s for 14.0 M normal voxels
+BYTES_PER_N = 924 * 2**20 / 14.0e6        # its peak, 924 MiB, over the same
+CASES = {
+    # name: (normal voxels, their bounding box in voxels, margin = reach + halo + dilations, import s)
+    "ch2better 0.5 mm": (14.0e6, 291 * 363 * 310, 29 + 4, 1.54),
+    "Colin27 0.25 mm": (109.5e6, 581 * 725 * 619, 58 + 4, 8 * 1.54),
+}
+RANKS = [16, 64, 256, 1024]
+
+
+def model(n, box, m, t_import, r):
+    s = (box / r) ** (1.0 / 3.0)
+    grow = ((s + 2 * m) / s) ** 3
+    memory = BYTES_PER_N * n / r * grow + 4 * box / r * grow
+    compute = WHOLE_SECONDS_PER_N * HERE_CORES / CORES * n / r * grow
+    send = (r - 1) * 4 * box / r * grow / BANDWIDTH + r * LATENCY
+    return s, grow, memory, t_import + send + compute + r * LATENCY
+
+
+def main():
+    print(f"model: {CORES} cores a node, {BANDWIDTH / 1e9:g} GB/s, {LATENCY * 1e6:g} us a message")
+    print("| case | ranks | part side | work x | memory of a rank | prep time |")
+    print("|---|---|---|---|---|---|")
+    rows = {}
+    for name, (n, box, m, t_import) in CASES.items():
+        for r in RANKS:
+            s, grow, memory, time = model(n, box, m, t_import, r)
+            rows.setdefault(name, []).append((r, memory, time))
+            print(f"| {name} | {r} | {s:.0f} | {grow:.1f} | {memory / 2**20:.0f} MiB | {time:.1f} s |")
+    if len(sys.argv) > 1:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        for name, pts in rows.items():
+            ax[0].loglog([p[0] for p in pts], [p[1] / 2**20 for p in pts], "o-", label=name)
+            ax[1].loglog([p[0] for p in pts], [p[2] for p in pts], "o-", label=name)
+        ax[0].set(xlabel="ranks", ylabel="memory of a rank (MiB)")
+        ax[1].set(xlabel="ranks", ylabel="prep time (s)")
+        ax[0].legend(fontsize=8)
+        for a in ax:
+            a.grid(True, which="both", alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(sys.argv[1], dpi=110)
+
+
+if __name__ == "__main__":
+    main()
