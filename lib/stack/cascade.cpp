@@ -53,7 +53,13 @@ Cascade cascade(const CascadeInput& in, const std::optional<CoordBBox>& owned, c
     in.smooth.validate();
     if (!(in.smooth.scale > 0.0)) throw Error("internal: cascade: the smoothing scale is not resolved");
     Cascade c;
-    if (!owned) {
+    // a brick that holds all of N (one part, one rank's) is the whole cascade: the same values,
+    // without the brick's copies and clipping
+    const CoordBBox nBox = owned ? in.normals->evalActiveVoxelBoundingBox() : CoordBBox();
+    const bool whole = !owned || (!nBox.empty() && owned->isInside(nBox));
+    if (whole && owned && !stepReaches(in, in.density->voxelSize()))
+        throw Error("internal: cascade: " + filterName(in.smooth.filter) + " has no reach: run it whole");
+    if (whole) {
         c.gradient = gradient::estimate(*in.density, *in.normals, in.dataBox, in.estimator);
         auto level0 = gradient::normalize(*c.gradient, in.minLength);
         if (!in.keepGradient) c.gradient.reset(); // not read again: free it before the smoothing

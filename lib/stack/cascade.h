@@ -8,7 +8,7 @@
 // owned expanded by cascadeReach (the whole grids, or a part of them that covers this), its
 // values are bit-identical to the whole cascade's on owned: the same arithmetic on the same
 // inputs. Bricks whose boxes partition the index space (brickBoxes), merged (mergeBrick), give
-// the whole cascade exactly. gaussian-direct, whose taps reach to the edge of the active box, has
+// the whole cascade exactly; a brick that holds all of N runs as the whole cascade. gaussian-direct, whose taps reach to the edge of the active box, has
 // no reach and runs only whole. This is the unit a bounded-memory or distributed prep runs per
 // part; on one machine the whole cascade is cheaper (a brick recomputes its margin).
 #pragma once

@@ -229,18 +229,30 @@ openvdb::CoordBBox storedBounds(const classify::Choice& choice, const std::optio
 
 PartPlan planCubes(const io::Volume& volume, const PrepOptions& o, int size)
 {
-    o.validate();
     if (size < 8 || size % 8) throw UsageError("the brick size must be a positive multiple of 8");
-    if (o.smooth.filter == Filter::GaussianDirect)
-        throw UsageError("--filter " + filterName(o.smooth.filter) + " has no reach: it runs on the whole volume only");
-    const classify::Choice choice = chooseFor(volume, o);
+    const classify::Choice choice = chooseFor(volume, o); // (planFor checks the filter has a reach)
     return planFor(choice, volume.density->transform(), volume.dataBox, o,
                    brickBoxes(storedBounds(choice, volume.dataBox, o), size));
 }
 
+namespace {
+/// The box a part's grids hold: its owned box grown by the halo a trilinear sample at its faces reads.
+openvdb::CoordBBox heldBox(const openvdb::CoordBBox& owned)
+{
+    openvdb::CoordBBox held = owned;
+    held.expand(1);
+    return held;
+}
+/// The source region a brick reads: the brick grown by the plan's margin.
+openvdb::CoordBBox brickRegion(const PartPlan& plan, const openvdb::CoordBBox& brick)
+{
+    return openvdb::CoordBBox(brick.min() - plan.margin, brick.max() + plan.margin);
+}
+} // namespace
+
 openvdb::CoordBBox partRegion(const PartPlan& plan, const openvdb::CoordBBox& box)
 {
-    return openvdb::CoordBBox(box.min() - plan.margin - openvdb::Coord(1), box.max() + plan.margin + openvdb::Coord(1));
+    return brickRegion(plan, heldBox(box));
 }
 
 namespace {
@@ -250,14 +262,9 @@ namespace {
 std::pair<classify::Result, Cascade> prepareBrick(const io::Volume& volume, const PrepOptions& o, const PartPlan& b,
                                                  const openvdb::CoordBBox& box)
 {
-    const openvdb::CoordBBox region(box.min() - b.margin, box.max() + b.margin);
-    classify::Result part{b.choice, classify::sets(volume, b.choice, b.radius, region)};
+    classify::Result part{b.choice, classify::sets(volume, b.choice, b.radius, brickRegion(b, box))};
     const CascadeInput in = cascadeInput(part, volume.dataBox, o);
-    // a box that holds all of N (one part, or one rank's): the whole cascade, the same values
-    // without the brick's clipping
-    const openvdb::CoordBBox nBox = part.normals->evalActiveVoxelBoundingBox();
-    const bool all = !nBox.empty() && box.isInside(nBox);
-    Cascade normals = all ? cascade(in) : cascade(in, box);
+    Cascade normals = cascade(in, box);
     part.visible->tree().clip(box);
     part.normals->tree().clip(box);
     part.density->tree().clip(box);
@@ -306,10 +313,7 @@ PrepResult prepareParts(const io::Volume& volume, const PrepOptions& o, const Pa
     r.classification = none;
     for (const size_t i : which) {
         const openvdb::CoordBBox& box = b.boxes[i];
-        // the part's owned box grown by the halo a trilinear sample at its faces reads
-        openvdb::CoordBBox held = box;
-        held.expand(1);
-        auto [sets, normals] = prepareBrick(volume, o, b, held);
+        auto [sets, normals] = prepareBrick(volume, o, b, heldBox(box));
         if (sets.density->tree().activeVoxelCount() == 0) continue; // nothing stored here
         Stack part;
         part.density = sets.density;
@@ -339,7 +343,6 @@ PrepResult prepareParts(const io::Volume& volume, const PrepOptions& o, const Pa
 PrepResult prepareInParts(const io::Volume& volume, const PrepOptions& o, int partSize,
                           const std::function<void(Stack&& part, const openvdb::CoordBBox& owned)>& onPart)
 {
-    if (o.fullResolution) throw UsageError("--full-resolution applies to a stack written whole, not in parts");
     const PartPlan plan = planCubes(volume, o, partSize);
     std::vector<size_t> all(plan.boxes.size());
     for (size_t i = 0; i < all.size(); ++i) all[i] = i;

@@ -213,19 +213,15 @@ int levelCount(const std::string& path, const MetaMap& meta)
     return nlevels;
 }
 
-/// A manifest's stack: its parts' grids, each clipped to its owned box, merged.
-Stack readPartitioned(const std::string& path, const MetaMap& meta, Stack s, int nlevels, const StackReadOptions& options)
+/// The stack's grids from `grids`, read in `names` order (density, the gradient when `gradient`
+/// and it is there, the levels), each checked for its type.
+void assemble(const std::string& path, Stack& s, const GridPtrVec& grids, const std::vector<std::string>& names,
+              bool gradient, int nlevels)
 {
-    if (s.info.formatVersion == 1) throw FileError(path, "a stack of format 1 cannot be partitioned");
-    const std::vector<Part> parts = partsOf(path, meta);
-    std::vector<std::string> names{"density"};
-    if (options.gradient) names.push_back("gradient");
-    for (int i = 0; i < nlevels; ++i) names.push_back("normal_level_" + std::to_string(i));
-    const GridPtrVec grids = readMergedGrids(path, parts, names, {"gradient"});
     size_t k = 0;
     s.density = GridBase::grid<FloatGrid>(grids[k++]);
     if (!s.density) throw FileError(path, "grid 'density' is not a float grid");
-    if (options.gradient) {
+    if (gradient) {
         s.gradient = GridBase::grid<Vec3SGrid>(grids[k]);
         if (grids[k++] && !s.gradient) throw FileError(path, "grid 'gradient' is not a Vec3s grid");
     }
@@ -234,6 +230,18 @@ Stack readPartitioned(const std::string& path, const MetaMap& meta, Stack s, int
         if (!g) throw FileError(path, "grid '" + names[k] + "' is not a Vec3s grid");
         s.levels.push_back(g);
     }
+}
+
+/// A manifest's stack: its parts' grids, each clipped to its owned box, merged (a gradient only
+/// where the parts have one).
+Stack readPartitioned(const std::string& path, const MetaMap& meta, Stack s, int nlevels, const StackReadOptions& options)
+{
+    if (s.info.formatVersion == 1) throw FileError(path, "a stack of format 1 cannot be partitioned");
+    const std::vector<Part> parts = partsOf(path, meta);
+    std::vector<std::string> names{"density"};
+    if (options.gradient) names.push_back("gradient");
+    for (int i = 0; i < nlevels; ++i) names.push_back("normal_level_" + std::to_string(i));
+    assemble(path, s, readMergedGrids(path, parts, names, {"gradient"}), names, options.gradient, nlevels);
     return s;
 }
 
@@ -259,19 +267,7 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
         if (std::none_of(listed.begin(), listed.end(), [&](const auto& g) { return g.name == names.back(); }))
             throw FileError(path, "grid '" + names.back() + "' is missing (exshade_levels is " + std::to_string(nlevels) + ")");
     }
-    const GridPtrVec grids = exshade::io::readVdbGrids(path, names);
-    size_t k = 0;
-    s.density = GridBase::grid<FloatGrid>(grids[k++]);
-    if (!s.density) throw FileError(path, "grid 'density' is not a float grid");
-    if (readGradient) {
-        s.gradient = GridBase::grid<Vec3SGrid>(grids[k++]);
-        if (!s.gradient) throw FileError(path, "grid 'gradient' is not a Vec3s grid");
-    }
-    for (int i = 0; i < nlevels; ++i, ++k) {
-        auto g = GridBase::grid<Vec3SGrid>(grids[k]);
-        if (!g) throw FileError(path, "grid '" + names[k] + "' is not a Vec3s grid");
-        s.levels.push_back(g);
-    }
+    assemble(path, s, exshade::io::readVdbGrids(path, names), names, readGradient, nlevels);
     return s;
 }
 } // namespace

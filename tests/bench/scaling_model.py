@@ -23,9 +23,11 @@ HERE_CORES = 2
 WHOLE_SECONDS_PER_N = 21.07 / 14.0e6      # ch2better: 21.07 s for 14.0 M normal voxels
 BYTES_PER_N = 924 * 2**20 / 14.0e6        # its peak, 924 MiB, over the same
 CASES = {
-    # name: (normal voxels, their bounding box in voxels, margin = reach + halo + dilations, import s)
-    "ch2better 0.5 mm": (14.0e6, 291 * 363 * 310, 29 + 4, 1.54),
-    "Colin27 0.25 mm": (109.5e6, 581 * 725 * 619, 58 + 4, 8 * 1.54),
+    # name: (normal voxels, their bounding box in voxels, margin = reach + halo + dilations, import s:
+    # rank 0's "import, classify and partition", exshade-prep ch2better.nii.gz --parts 4 --verbose,
+    # median of 3; at 0.25 mm taken as 8x that, for 8x the voxels)
+    "ch2better 0.5 mm": (14.0e6, 291 * 363 * 310, 29 + 4, 0.48),
+    "Colin27 0.25 mm": (109.5e6, 581 * 725 * 619, 58 + 4, 8 * 0.48),
 }
 RANKS = [16, 64, 256, 1024]
 

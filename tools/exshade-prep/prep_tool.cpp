@@ -137,23 +137,16 @@ Cli parse(int argc, char** argv)
     if (c.partSize && (c.partSize < 8 || c.partSize % 8))
         throw UsageError("--part-size must be a positive multiple of 8, not " + std::to_string(c.partSize));
     if (c.partSize && c.parts) throw UsageError("--part-size and --parts exclude each other");
-    // under mpirun the stack is partitioned, as with --parts
-    const bool kd = c.parts || distributed::launched();
-    const std::string kdName = c.parts ? "--parts" : "a prep under mpirun";
-    if (kd && c.prep.fullResolution)
-        throw UsageError(kdName + " and --full-resolution exclude each other (a partitioned stack's levels are at full "
-                         "resolution, its normals half)");
-    if (kd && c.prep.smooth.filter == stack::Filter::GaussianDirect)
-        throw UsageError(kdName + ": --filter " + stack::filterName(c.prep.smooth.filter) + " has no reach: it runs on "
-                         "the whole volume only");
     if (c.partSize && distributed::launched())
         throw UsageError("--part-size is for one process: under mpirun the parts are a k-d partition (--parts)");
-    if (c.partSize && c.prep.fullResolution)
-        throw UsageError("--part-size and --full-resolution exclude each other (a partitioned stack's levels are at full "
-                         "resolution, its normals half)");
-    if (c.partSize && c.prep.smooth.filter == stack::Filter::GaussianDirect)
-        throw UsageError("--part-size: --filter " + stack::filterName(c.prep.smooth.filter) + " has no reach: it runs on "
-                         "the whole volume only");
+    // a partitioned stack: --part-size, --parts, or any prep under mpirun
+    const std::string partitioned = c.partSize ? "--part-size" : c.parts ? "--parts" : distributed::launched() ? "a prep under mpirun" : "";
+    if (!partitioned.empty() && c.prep.fullResolution)
+        throw UsageError(partitioned + " and --full-resolution exclude each other (a partitioned stack's levels are at "
+                         "full resolution, its normals half)");
+    if (!partitioned.empty() && c.prep.smooth.filter == stack::Filter::GaussianDirect)
+        throw UsageError(partitioned + ": --filter " + stack::filterName(c.prep.smooth.filter) + " has no reach: it runs "
+                         "on the whole volume only");
     c.prep.progress = !c.quiet;
     c.prep.validate();
     return c;
@@ -168,6 +161,23 @@ void printTimes(const std::vector<stack::StageTime>& times, double total)
                     formatBytes(double(t.peakBytes)).c_str());
     std::printf("  time %-24s %8.3f s\n", "total", total);
     std::printf("  peak memory    %s\n", formatBytes(double(peakMemoryBytes())).c_str());
+}
+
+/// What a partitioned prep prints (rank 0's, under mpirun): the parts, the choices, the stored
+/// voxels and the bytes.
+void printPartitioned(const Cli& cli, const stack::PrepResult& r, size_t parts, const std::string& ranks,
+                      uint64_t density, uint64_t normals, uint64_t bytes)
+{
+    const auto& c = r.classification;
+    std::printf("%s: %s -> %s (%zu parts in %s/%s)\n", "exshade-prep", cli.input.c_str(), cli.output.c_str(), parts,
+                stack::partsFolderName(cli.output).c_str(), ranks.c_str());
+    std::printf("  world frame    %s (from %s)\n", r.stack.info.frame.c_str(), r.stack.info.frameSource.c_str());
+    std::printf("  visible        %llu voxels with value in [%g, %s] (%s)\n", (unsigned long long)c.visibleCount, c.lo,
+                std::isfinite(c.hi) ? std::to_string(c.hi).c_str() : "inf", c.rule.c_str());
+    std::printf("  stored         density %llu voxels, normals %llu voxels, halos included\n",
+                (unsigned long long)density, (unsigned long long)normals);
+    std::printf("  file           %s in parts, %.1f bytes per stored normal voxel\n", formatBytes(double(bytes)).c_str(),
+                normals > 0 ? double(bytes) / double(normals) : 0.0);
 }
 
 /// --part-size: the stack prepared and written part by part, then its manifest.
@@ -197,19 +207,7 @@ int runInParts(const Cli& cli)
     writer.commit(r.stack.info, cli.prep.smooth.levels);
     times.push_back({"write parts and manifest", writeSeconds + wt.seconds(), peakMemoryBytes()});
     if (!cli.quiet) {
-        const auto vs = v.density->voxelSize();
-        std::printf("%s: %s -> %s (%zu parts in %s/)\n", "exshade-prep", cli.input.c_str(), cli.output.c_str(),
-                    writer.parts().size(), stack::partsFolderName(cli.output).c_str());
-        std::printf("  voxel size     %g x %g x %g\n", vs[0], vs[1], vs[2]);
-        std::printf("  world frame    %s (from %s)\n", r.stack.info.frame.c_str(), r.stack.info.frameSource.c_str());
-        std::printf("  visible        %llu voxels with value in [%g, %s] (%s)\n",
-                    (unsigned long long)r.classification.visibleCount, r.classification.lo,
-                    std::isfinite(r.classification.hi) ? std::to_string(r.classification.hi).c_str() : "inf",
-                    r.classification.rule.c_str());
-        std::printf("  stored         density %llu voxels, normals %llu voxels, halos included\n",
-                    (unsigned long long)density, (unsigned long long)normals);
-        std::printf("  file           %s in parts, %.1f bytes per stored normal voxel\n", formatBytes(double(writer.bytes())).c_str(),
-                    normals > 0 ? double(writer.bytes()) / double(normals) : 0.0);
+        printPartitioned(cli, r, writer.parts().size(), "", density, normals, writer.bytes());
         if (cli.verbose) printTimes(times, total.seconds());
     }
     exitDone();
@@ -222,16 +220,8 @@ int runDistributed(const Cli& cli, const distributed::World& world)
     const auto r = distributed::prepare(world, cli.input, cli.output, cli.prep, cli.parts,
                                         std::string("exshade-prep ") + EXSHADE_VERSION, cli.commandLine);
     if (world.rank() != 0 || cli.quiet) return 0;
-    const auto& c = r.result.classification;
-    std::printf("%s: %s -> %s (%zu parts in %s/, %d rank(s))\n", "exshade-prep", cli.input.c_str(), cli.output.c_str(),
-                r.parts, stack::partsFolderName(cli.output).c_str(), world.size());
-    std::printf("  world frame    %s (from %s)\n", r.result.stack.info.frame.c_str(), r.result.stack.info.frameSource.c_str());
-    std::printf("  visible        %llu voxels with value in [%g, %s] (%s)\n", (unsigned long long)c.visibleCount, c.lo,
-                std::isfinite(c.hi) ? std::to_string(c.hi).c_str() : "inf", c.rule.c_str());
-    std::printf("  stored         density %llu voxels, normals %llu voxels, halos included\n",
-                (unsigned long long)r.densityVoxels, (unsigned long long)r.normalVoxels);
-    std::printf("  file           %s in parts, %.1f bytes per stored normal voxel\n", formatBytes(double(r.bytes)).c_str(),
-                r.normalVoxels > 0 ? double(r.bytes) / double(r.normalVoxels) : 0.0);
+    printPartitioned(cli, r.result, r.parts, ", " + std::to_string(world.size()) + " rank(s)", r.densityVoxels, r.normalVoxels,
+                     r.bytes);
     if (cli.verbose) {
         std::printf("  sent           %s at most to one rank (its region of the source)\n", formatBytes(double(r.sourceBytes)).c_str());
         for (const auto& t : r.times)
