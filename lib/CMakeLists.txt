@@ -16,8 +16,6 @@ exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_io)
 exshade_library(stack SOURCES stack/smooth.cpp stack/cascade.cpp stack/coarsen.cpp stack/stack_file.cpp stack/parts.cpp stack/partition.cpp stack/prepare.cpp stack/inspect.cpp stack/load.cpp
                 DEPS exshade_classify exshade_gradient)
-# MPI: the world a tool runs in and the distributed prep (initialised only under mpirun)
-exshade_library(distributed SOURCES distributed/world.cpp distributed/prep.cpp DEPS exshade_stack MPI::MPI_CXX)
 exshade_library(shading SOURCES shading/shading.cpp DEPS exshade_common glm::glm)
 exshade_library(image SOURCES image/image_io.cpp image/look.cpp image/frame_attributes.cpp image/difference.cpp
                 DEPS exshade_io OpenEXR::OpenEXR PNG::PNG)
@@ -37,3 +35,6 @@ exshade_library(render SOURCES render/camera.cpp render/renderer.cpp render/pick
                                render/scene/leaf_map.cpp render/scene/normal_pack.cpp render/scene/scene.cpp
                                render/integrate/march_one_level.cpp ${EXSHADE_EXAGGERATED_MARCHERS}
                 DEPS exshade_shading exshade_stack exshade_image nlohmann_json::nlohmann_json)
+# MPI: the world a tool runs in, the distributed prep and render (MPI initialised only under mpirun)
+exshade_library(distributed SOURCES distributed/world.cpp distributed/prep.cpp distributed/composite.cpp distributed/render.cpp
+                DEPS exshade_render exshade_stack MPI::MPI_CXX)

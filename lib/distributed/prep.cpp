@@ -143,29 +143,6 @@ std::vector<size_t> partsOfRank(const stack::PartPlan& plan, int rank, int size,
     return mine;
 }
 
-/// Runs `f` on this rank; every rank then learns whether any failed (World::agree), and all
-/// throw the first failure, of its own kind (a usage error stays one), naming its rank under MPI.
-template<typename F>
-void step(const World& world, F&& f)
-{
-    std::string error; // its first character the kind: 'u' usage, 'e' any other
-    try {
-        f();
-    } catch (const UsageError& e) {
-        error = std::string("u") + e.what();
-    } catch (const std::exception& e) {
-        error = std::string("e") + e.what();
-    } catch (...) {
-        error = "eunknown error";
-    }
-    int rank = -1;
-    const std::string first = world.agree(error, &rank);
-    if (first.empty()) return;
-    const std::string message = (world.distributed() ? "rank " + std::to_string(rank) + ": " : std::string()) + first.substr(1);
-    if (first[0] == 'u') throw UsageError(message);
-    throw Error(message);
-}
-
 /// A rank's parts for rank 0: its counts, then the number of parts and each one's index.
 std::string encodeParts(const std::vector<size_t>& index, uint64_t bytes, uint64_t density, uint64_t normals)
 {

@@ -128,4 +128,55 @@ uint64_t World::maximum(uint64_t value) const
     return m;
 }
 
+uint64_t World::sum(uint64_t value) const
+{
+    if (!initialised_) return value;
+    uint64_t m = 0;
+    check(MPI_Allreduce(&value, &m, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD), "sum");
+    return m;
+}
+
+std::vector<int64_t> World::minimum(std::vector<int64_t> values) const
+{
+    if (!initialised_ || values.empty()) return values;
+    std::vector<int64_t> m(values.size());
+    check(MPI_Allreduce(values.data(), m.data(), int(values.size()), MPI_INT64_T, MPI_MIN, MPI_COMM_WORLD), "minimum");
+    return m;
+}
+
+std::vector<std::string> World::exchange(std::vector<std::string> out) const
+{
+    if (out.size() != size_t(size_)) throw Error("internal: exchange of " + std::to_string(out.size()) + " messages on " +
+                                                 std::to_string(size_) + " ranks");
+    if (!initialised_) return out;
+    const size_t n = static_cast<size_t>(size_);
+    std::vector<uint64_t> sendSizes(n), recvSizes(n);
+    for (int r = 0; r < size_; ++r) sendSizes[size_t(r)] = out[size_t(r)].size();
+    check(MPI_Alltoall(sendSizes.data(), 1, MPI_UINT64_T, recvSizes.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD), "exchange");
+    std::vector<std::string> in(n);
+    std::vector<MPI_Request> requests;
+    // every message in pieces of at most kPiece, piece j with tag j (in order between two ranks)
+    for (int r = 0; r < size_; ++r) {
+        if (r == rank_) continue;
+        in[size_t(r)].resize(size_t(recvSizes[size_t(r)]));
+        for (size_t at = 0, j = 0; at < in[size_t(r)].size(); at += kPiece, ++j) {
+            requests.emplace_back();
+            check(MPI_Irecv(in[size_t(r)].data() + at, int(std::min(kPiece, in[size_t(r)].size() - at)), MPI_BYTE, r,
+                            int(2 + j), MPI_COMM_WORLD, &requests.back()), "exchange");
+        }
+    }
+    for (int r = 0; r < size_; ++r) {
+        if (r == rank_) continue;
+        const std::string& m = out[size_t(r)];
+        for (size_t at = 0, j = 0; at < m.size(); at += kPiece, ++j) {
+            requests.emplace_back();
+            check(MPI_Isend(m.data() + at, int(std::min(kPiece, m.size() - at)), MPI_BYTE, r, int(2 + j), MPI_COMM_WORLD,
+                            &requests.back()), "exchange");
+        }
+    }
+    check(MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "exchange");
+    in[size_t(rank_)] = std::move(out[size_t(rank_)]);
+    return in;
+}
+
 } // namespace exshade::distributed

@@ -9,6 +9,7 @@
 // MPI runs funneled: only the thread that started it calls MPI (TBB's workers never do).
 // Messages of any size (sent in pieces of at most 1 GiB).
 #pragma once
+#include "common/error.h"
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -43,10 +44,39 @@ public:
     std::string scatter(const std::function<std::string(int rank)>& piece, int root) const;
     /// The largest of every rank's `value`, on every rank.
     uint64_t maximum(uint64_t value) const;
+    /// The sum of every rank's `value`, on every rank.
+    uint64_t sum(uint64_t value) const;
+    /// Each element the smallest of every rank's (the vectors are of one length on every rank).
+    std::vector<int64_t> minimum(std::vector<int64_t> values) const;
+    /// All to all: out[r] goes to rank r (out has size() elements); returns in[r], from rank r.
+    std::vector<std::string> exchange(std::vector<std::string> out) const;
 
 private:
     int rank_ = 0, size_ = 1;
     bool initialised_ = false;
 };
+
+/// Runs `f` on this rank; every rank then learns whether any failed (World::agree), and all
+/// throw the first failure, of its own kind (a usage error stays one), naming its rank under MPI.
+template<typename F>
+void step(const World& world, F&& f)
+{
+    std::string error; // its first character the kind: 'u' usage, 'e' any other
+    try {
+        f();
+    } catch (const UsageError& e) {
+        error = std::string("u") + e.what();
+    } catch (const std::exception& e) {
+        error = std::string("e") + e.what();
+    } catch (...) {
+        error = "eunknown error";
+    }
+    int rank = -1;
+    const std::string first = world.agree(error, &rank);
+    if (first.empty()) return;
+    const std::string message = (world.distributed() ? "rank " + std::to_string(rank) + ": " : std::string()) + first.substr(1);
+    if (first[0] == 'u') throw UsageError(message);
+    throw Error(message);
+}
 
 } // namespace exshade::distributed

@@ -47,6 +47,10 @@ struct RenderOptions : SceneOptions {
     /// Fill Image::normal (else it stays empty) and Image::depth (else empty): an image's planes
     /// only where they are written.
     bool normalLayer = true, depthLayer = true;
+    /// A part's frame, to be composited with the other parts' (distributed/composite.h): the depth
+    /// plane holds the opacity-weighted sum of distances (not divided by the opacity) and the
+    /// normal plane the opacity-weighted sum of normals (not normalized).
+    bool sums = false;
     bool progress = false;                    ///< a progress bar on stderr (for work over a second)
     /// Every rule of the shading, marching and layer options (UsageError naming the option): the
     /// one place they are checked, for the tools and for render().

@@ -185,55 +185,88 @@ std::string partPath(const std::string& manifest, const Part& part)
     return (split(manifest).first / part.file).string();
 }
 
+namespace {
+
+/// Part p's grids among `names` (those marked `present`; at part 0 an `optional` name the part
+/// lacks is marked absent), each checked: the part's own box record is the manifest's, every grid
+/// on one transform; failures name the manifest and the part.
+GridPtrVec readPartGrids(const std::string& manifest, const std::vector<Part>& parts, size_t p,
+                         const std::vector<std::string>& names, const std::vector<std::string>& optional,
+                         std::vector<bool>& present)
+{
+    const std::string path = partPath(manifest, parts[p]);
+    const std::string where = "part " + std::to_string(p) + " (" + parts[p].file + ")";
+    std::vector<std::string> want;
+    io::VdbContents listed;
+    try {
+        listed = io::readVdbMetadata(path);
+    } catch (const FileError& e) {
+        throw FileError(manifest, where + ": " + e.what());
+    }
+    for (size_t i = 0; i < names.size(); ++i) {
+        const bool has = std::any_of(listed.summary.grids.begin(), listed.summary.grids.end(),
+                                     [&](const auto& g) { return g.name == names[i]; });
+        const bool isOptional = std::find(optional.begin(), optional.end(), names[i]) != optional.end();
+        if (p == 0) present[i] = has || !isOptional;
+        if (present[i] && !has) throw FileError(manifest, where + ": grid '" + names[i] + "' is missing");
+        if (present[i]) want.push_back(names[i]);
+    }
+    {
+        // the part's own record of its box must be the manifest's
+        const auto lo = listed.metadata ? listed.metadata->getMetadata<Vec3IMetadata>("exshade_part_min") : nullptr;
+        const auto hi = listed.metadata ? listed.metadata->getMetadata<Vec3IMetadata>("exshade_part_max") : nullptr;
+        if (!lo || !hi || CoordBBox(Coord(lo->value()), Coord(hi->value())) != parts[p].owned)
+            throw FileError(manifest, where + ": its exshade_part_min / _max are missing or not the manifest's box");
+    }
+    GridPtrVec grids;
+    try {
+        grids = io::readVdbGrids(path, want);
+    } catch (const FileError& e) {
+        throw FileError(manifest, where + ": " + e.what());
+    }
+    for (size_t k = 0; k < grids.size(); ++k)
+        if (grids[k]->transform() != grids[0]->transform())
+            throw FileError(manifest, where + ": grid '" + want[k] + "' is not on the transform of its part's '" + want[0] +
+                                          "' (a part holds every grid at one resolution)");
+    return grids;
+}
+
+uint64_t memoryOf(const GridPtrVec& grids)
+{
+    uint64_t n = 0;
+    for (const auto& g : grids) n += g->memUsage();
+    return n;
+}
+
+void checkHeld(const std::string& manifest, uint64_t held, const std::string& where)
+{
+    const uint64_t limit = io::memoryLimitBytes();
+    if (held > limit)
+        throw FileError(manifest, "its parts need more than the " + std::to_string(limit >> 20) +
+                                      " MiB memory limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB), at " + where);
+}
+
+std::string partLabel(const std::vector<Part>& parts, size_t p)
+{
+    return "part " + std::to_string(p) + " (" + parts[p].file + ")";
+}
+
+} // namespace
+
 GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>& parts, const std::vector<std::string>& names,
                            const std::vector<std::string>& optional)
 {
     GridPtrVec whole(names.size());
     std::vector<bool> present(names.size(), true);
-    const uint64_t limit = io::memoryLimitBytes();
     uint64_t held = 0; // the memory of the grids read so far
     for (size_t p = 0; p < parts.size(); ++p) {
-        const std::string path = partPath(manifest, parts[p]);
-        const std::string where = "part " + std::to_string(p) + " (" + parts[p].file + ")";
-        std::vector<std::string> want;
-        io::VdbContents listed;
-        try {
-            listed = io::readVdbMetadata(path);
-        } catch (const FileError& e) {
-            throw FileError(manifest, where + ": " + e.what());
-        }
-        for (size_t i = 0; i < names.size(); ++i) {
-            const bool has = std::any_of(listed.summary.grids.begin(), listed.summary.grids.end(),
-                                         [&](const auto& g) { return g.name == names[i]; });
-            const bool isOptional = std::find(optional.begin(), optional.end(), names[i]) != optional.end();
-            if (p == 0) present[i] = has || !isOptional;
-            if (present[i] && !has) throw FileError(manifest, where + ": grid '" + names[i] + "' is missing");
-            if (present[i]) want.push_back(names[i]);
-        }
-        {
-            // the part's own record of its box must be the manifest's
-            const auto lo = listed.metadata ? listed.metadata->getMetadata<Vec3IMetadata>("exshade_part_min") : nullptr;
-            const auto hi = listed.metadata ? listed.metadata->getMetadata<Vec3IMetadata>("exshade_part_max") : nullptr;
-            if (!lo || !hi || CoordBBox(Coord(lo->value()), Coord(hi->value())) != parts[p].owned)
-                throw FileError(manifest, where + ": its exshade_part_min / _max are missing or not the manifest's box");
-        }
-        GridPtrVec grids;
-        try {
-            grids = io::readVdbGrids(path, want);
-        } catch (const FileError& e) {
-            throw FileError(manifest, where + ": " + e.what());
-        }
-        for (const auto& g : grids) held += g->memUsage();
-        if (held > limit)
-            throw FileError(manifest, "its parts need more than the " + std::to_string(limit >> 20) +
-                                          " MiB memory limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB), at " + where);
+        const GridPtrVec grids = readPartGrids(manifest, parts, p, names, optional, present);
+        const std::string where = partLabel(parts, p);
+        checkHeld(manifest, held += memoryOf(grids), where);
         size_t k = 0;
         for (size_t i = 0; i < names.size(); ++i) {
             if (!present[i]) continue;
             GridBase::Ptr g = grids[k++];
-            if (g->transform() != grids[0]->transform())
-                throw FileError(manifest, where + ": grid '" + names[i] + "' is not on the transform of its part's '" +
-                                              want[0] + "' (a part holds every grid at one resolution)");
             if (whole[i] && (g->type() != whole[i]->type() || g->transform() != whole[i]->transform()))
                 throw FileError(manifest, where + ": grid '" + names[i] + "' differs in type or transform from part 0's");
             if (!clipAndMerge<FloatGrid>(whole[i], g, parts[p].owned) && !clipAndMerge<Vec3SGrid>(whole[i], g, parts[p].owned))
@@ -241,6 +274,41 @@ GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>&
         }
     }
     return whole;
+}
+
+std::optional<Manifest> readManifest(const std::string& path)
+{
+    if (!isStackFile(path)) return std::nullopt;
+    const auto contents = io::readVdbMetadata(path);
+    const MetaMap& meta = *contents.metadata;
+    if (!isPartitioned(meta)) return std::nullopt;
+    Manifest m;
+    m.info = readStackInfo(path, meta);
+    if (m.info.formatVersion == 1) throw FileError(path, "a stack of format 1 cannot be partitioned");
+    m.levels = stackLevelCount(path, meta);
+    m.parts = partsOf(path, meta);
+    return m;
+}
+
+Stack readPart(const std::string& manifest, const Manifest& m, size_t p)
+{
+    if (p >= m.parts.size()) throw Error("internal: part " + std::to_string(p) + " of " + std::to_string(m.parts.size()));
+    std::vector<std::string> names{"density"};
+    for (int i = 0; i < m.levels; ++i) names.push_back("normal_level_" + std::to_string(i));
+    std::vector<bool> present(names.size(), true);
+    const GridPtrVec grids = readPartGrids(manifest, m.parts, p, names, {}, present);
+    const std::string where = partLabel(m.parts, p);
+    checkHeld(manifest, memoryOf(grids), where);
+    Stack s;
+    s.info = m.info;
+    s.density = GridBase::grid<FloatGrid>(grids[0]);
+    if (!s.density) throw FileError(manifest, where + ": grid 'density' is not a float grid");
+    for (size_t k = 1; k < grids.size(); ++k) {
+        auto g = GridBase::grid<Vec3SGrid>(grids[k]);
+        if (!g) throw FileError(manifest, where + ": grid '" + names[k] + "' is not a Vec3s grid");
+        s.levels.push_back(g);
+    }
+    return s;
 }
 
 } // namespace exshade::stack

@@ -15,6 +15,7 @@
 #pragma once
 #include "stack/stack_file.h"
 #include <openvdb/openvdb.h>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,5 +78,20 @@ std::string partPath(const std::string& manifest, const Part& part);
 /// read) throw FileError.
 openvdb::GridPtrVec readMergedGrids(const std::string& manifest, const std::vector<Part>& parts,
                                     const std::vector<std::string>& names, const std::vector<std::string>& optional = {});
+
+/// A manifest's description: the stack's metadata, its level count and its parts, checked as
+/// readStack checks them (no part is read).
+struct Manifest {
+    StackInfo info;
+    int levels = 0;
+    std::vector<Part> parts;
+};
+/// The manifest in `path`; nullopt when it is not a partitioned stack. Throws FileError as
+/// readStack does.
+std::optional<Manifest> readManifest(const std::string& path);
+/// Part `p` of the manifest `path` as a stack of its own: its density and levels as the part file
+/// holds them (its owned box grown by the halo; no gradient), the manifest's metadata; checked as
+/// readMergedGrids checks each part, FileError naming the manifest and the part.
+Stack readPart(const std::string& path, const Manifest& manifest, size_t p);
 
 } // namespace exshade::stack

@@ -146,10 +146,7 @@ std::optional<Stack> readStackIfStack(const std::string& path, const StackReadOp
     return readStackFromVdb(path, options);
 }
 
-namespace {
-/// The stack's metadata, each number finite, the up vector non-zero and the frame one exshade
-/// knows; a file of another format version is a FileError.
-StackInfo readInfo(const std::string& path, const MetaMap& meta)
+StackInfo readStackInfo(const std::string& path, const MetaMap& meta)
 {
     StackInfo in;
     const StackInfo defaults;
@@ -202,8 +199,7 @@ StackInfo readInfo(const std::string& path, const MetaMap& meta)
     return in;
 }
 
-/// exshade_levels: at least 1, at most kMaxLevels (each level's grid is then looked for by name).
-int levelCount(const std::string& path, const MetaMap& meta)
+int stackLevelCount(const std::string& path, const MetaMap& meta)
 {
     const int nlevels = metaOr<int, Int32Metadata>(meta, "exshade_levels", 0);
     if (nlevels < 1) throw FileError(path, "exshade_levels is missing or < 1");
@@ -212,6 +208,8 @@ int levelCount(const std::string& path, const MetaMap& meta)
                                   std::to_string(kMaxLevels) + " a stack holds");
     return nlevels;
 }
+
+namespace {
 
 /// The stack's grids from `grids`, read in `names` order (density, the gradient when `gradient`
 /// and it is there, the levels), each checked for its type.
@@ -251,8 +249,8 @@ std::optional<Stack> readStackFromVdb(const std::string& path, const StackReadOp
     const MetaMap::Ptr meta = contents.metadata;
     if (!meta || !(*meta)["exshade_format_version"]) return std::nullopt;
     Stack s;
-    s.info = readInfo(path, *meta);
-    const int nlevels = levelCount(path, *meta);
+    s.info = readStackInfo(path, *meta);
+    const int nlevels = stackLevelCount(path, *meta);
     if (isPartitioned(*meta)) return readPartitioned(path, *meta, std::move(s), nlevels, options);
 
     std::vector<std::string> names{"density"};

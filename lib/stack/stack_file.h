@@ -55,6 +55,11 @@ struct StackReadOptions {
 
 /// The file metadata of a stack of `levels` levels described by `info` (exshade_* keys).
 openvdb::MetaMap stackMetadata(const StackInfo& info, int levels);
+/// The stack metadata of file `path`, each number finite, the up vector non-zero and the frame one
+/// exshade knows; a file of another format version is a FileError.
+StackInfo readStackInfo(const std::string& path, const openvdb::MetaMap& meta);
+/// exshade_levels of file `path`: at least 1, at most kMaxLevels (FileError otherwise).
+int stackLevelCount(const std::string& path, const openvdb::MetaMap& meta);
 /// Writes the stack, its metadata (stackMetadata) with `extra` file metadata added.
 void writeStack(const std::string& path, const Stack& stack, const openvdb::MetaMap& extra = {});
 /// Checks the file once (io::checkVdbFile), then reads the grids in parallel, one io::File each.

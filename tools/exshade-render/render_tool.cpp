@@ -398,4 +398,18 @@ int run(int argc, char** argv)
 {
     return run(parse(argc, argv));
 }
+
+int run(const Cli& cli, const distributed::World& world)
+{
+    if (!cli.help.empty() || !world.distributed()) return run(cli);
+    openvdb::initialize();
+    const ThreadLimit threads(cli.threads);
+    return runDistributed(cli, world);
+}
+
+int run(int argc, char** argv, const distributed::World& world)
+{
+    // (every rank parses alike: a usage error stops each one before any collective)
+    return run(parse(argc, argv), world);
+}
 } // namespace exshade::tools::render

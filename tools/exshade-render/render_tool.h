@@ -8,6 +8,7 @@
 // The tool's main() is run() under runTool, which maps those errors to the exit status.
 #pragma once
 #include "common/cli.h"
+#include "distributed/world.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
 #include "shading/shading.h"
@@ -61,5 +62,13 @@ image::ExrOptions exrOptionsFor(const Cli& cli, const exshade::render::RenderOpt
 int run(const Cli& cli);
 /// run(parse(argc, argv)).
 int run(int argc, char** argv);
+/// Under mpirun (world.distributed()): the input, a partitioned stack, rendered over the ranks
+/// (distributed/render.h); rank 0 writes and prints, and every rank returns 0 (so MPI finalizes)
+/// or throws the same error. Otherwise run(cli).
+int run(const Cli& cli, const distributed::World& world);
+/// run(parse(argc, argv), world).
+int run(int argc, char** argv, const distributed::World& world);
+/// The render over the ranks (render_ranks.cpp).
+int runDistributed(const Cli& cli, const distributed::World& world);
 
 } // namespace exshade::tools::render

@@ -127,7 +127,7 @@ private:
         if constexpr (B > 1) {
             if (shade.pending() > 0) sums.flush(shade, nterms);
         }
-        sums.write(mJob.image, pi, size_t(mJob.camera.width()) * mJob.camera.height() * 3, nterms);
+        sums.write(mJob.image, pi, size_t(mJob.camera.width()) * mJob.camera.height() * 3, nterms, mJob.options.sums);
         mSamples += nSamples;
         mShaded += nShaded;
     }

@@ -80,15 +80,22 @@ struct RaySums {
         }
     }
 
-    /// The sums into pixel pi of img (plane is W*H*3, a term layer's size).
-    void write(image::Image& img, size_t pi, size_t plane, int nterms) const
+    /// The sums into pixel pi of img (plane is W*H*3, a term layer's size); `raw`: the depth and
+    /// normal sums as they are (RenderOptions::sums), else the depth divided by the opacity and the
+    /// normal normalized.
+    void write(image::Image& img, size_t pi, size_t plane, int nterms, bool raw) const
     {
         img.rgba[pi * 4 + 0] = C[0];
         img.rgba[pi * 4 + 1] = C[1];
         img.rgba[pi * 4 + 2] = C[2];
         img.rgba[pi * 4 + 3] = A;
-        if (Aux && !img.depth.empty()) img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
-        const float nl = Aux && !img.normal.empty() ? glm::length(sNormal) : 0.0f;
+        if (Aux && raw) {
+            if (!img.depth.empty()) img.depth[pi] = sDepth;
+            if (!img.normal.empty())
+                for (int a = 0; a < 3; ++a) img.normal[pi * 3 + a] = sNormal[a];
+        }
+        if (Aux && !raw && !img.depth.empty()) img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
+        const float nl = Aux && !raw && !img.normal.empty() ? glm::length(sNormal) : 0.0f;
         if (nl > 1e-6f) {
             img.normal[pi * 3 + 0] = sNormal.x / nl;
             img.normal[pi * 3 + 1] = sNormal.y / nl;

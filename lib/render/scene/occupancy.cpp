@@ -10,7 +10,7 @@ namespace exshade::render {
 
 using namespace openvdb;
 
-MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table, const BlockSink& sink)
+MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table, const BlockSink& sink, const OccupancyRegion* region)
 {
     auto occ = MaskGrid::create(false);
     occ->setTransform(d.transform().copy());
@@ -19,19 +19,25 @@ MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table, con
     auto& ot = occ->tree();
     const float bg = d.background();
     if (table.anyVisible(bg, bg)) {
-        ot.sparseFill(cb.expandBy(1), true, true); // the background itself shows: no skipping
+        CoordBBox fill = (region ? region->densityBox : cb).expandBy(1); // the background itself shows: no skipping
+        if (region) fill.intersect(region->cells);
+        if (!fill.empty()) ot.sparseFill(fill, true, true);
         ot.voxelizeActiveTiles();
         return occ;
     }
     // Leaves: the density's leaves and their negative neighbours (whose last cells reach into them).
     for (auto it = d.tree().cbeginLeaf(); it; ++it)
-        for (int c = 0; c < 8; ++c)
-            ot.touchLeaf(it->origin().offsetBy((c & 1) ? -8 : 0, (c & 2) ? -8 : 0, (c & 4) ? -8 : 0));
+        for (int c = 0; c < 8; ++c) {
+            const Coord o = it->origin().offsetBy((c & 1) ? -8 : 0, (c & 2) ? -8 : 0, (c & 4) ? -8 : 0);
+            if (!region || region->cells.hasOverlap(CoordBBox::createCube(o, 8))) ot.touchLeaf(o);
+        }
     for (auto it = d.tree().cbeginValueOn(); it; ++it) // active tiles (rare after prep)
         if (it.isTileValue() && table.anyVisible(*it, *it)) {
             CoordBBox b;
             it.getBoundingBox(b);
-            ot.sparseFill(b.expandBy(1), true, true);
+            b.expand(1);
+            if (region) b.intersect(region->cells);
+            if (!b.empty()) ot.sparseFill(b, true, true);
         }
     ot.voxelizeActiveTiles();
     tree::LeafManager<MaskTree> leaves(ot);
@@ -53,9 +59,11 @@ MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table, con
                     ly[x][y][z] = std::min(lz[x][y][z], lz[x][y + 1][z]);
                     hy[x][y][z] = std::max(hz[x][y][z], hz[x][y + 1][z]);
                 }
+        const bool whole = !region || region->cells.isInside(leaf.getNodeBoundingBox());
         for (Index i = 0; i < MaskTree::LeafNodeType::SIZE; ++i) {
             if (leaf.isValueOn(i)) continue; // from an active tile
             const int x = int(i >> 6), y = int((i >> 3) & 7), z = int(i & 7);
+            if (!whole && !region->cells.isInside(leaf.origin().offsetBy(x, y, z))) continue; // another part's cell
             const float lo = std::min(ly[x][y][z], ly[x + 1][y][z]), hi = std::max(hy[x][y][z], hy[x + 1][y][z]);
             if (table.anyVisible(lo, hi)) leaf.setValueOn(i);
         }

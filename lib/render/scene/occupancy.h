@@ -11,6 +11,8 @@
 // `sink`, if given, is handed each leaf the tree keeps with the 9^3 density voxels its cells blend
 // (render/march/block.h), which the build reads anyway: render/scene/density_bricks.h keeps them. It is called
 // from several threads at once, in no fixed order, and not at all when the background is visible.
+// With a `region`, the occupancy is the part's: the cells outside region->cells stay inactive (a
+// leaf none of whose cells is inside is never built), so a part's frame composites its own cells.
 #pragma once
 #include "render/scene/transfer_function.h"
 #include <openvdb/openvdb.h>
@@ -18,9 +20,15 @@
 
 namespace exshade::render {
 
+/// The cells of a part of a whole (render/scene/scene.h, WholeOf): only cells in `cells` are
+/// active, and where the background shows, the cells of the whole density's box `densityBox`.
+struct OccupancyRegion {
+    openvdb::CoordBBox cells, densityBox;
+};
+
 using BlockSink = std::function<void(const openvdb::Coord& origin, const float (&block)[9][9][9])>;
 
 openvdb::MaskGrid::Ptr buildOccupancy(const openvdb::FloatGrid& density, const TransferTable& table,
-                                      const BlockSink& sink = {});
+                                      const BlockSink& sink = {}, const OccupancyRegion* region = nullptr);
 
 } // namespace exshade::render

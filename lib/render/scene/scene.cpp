@@ -4,6 +4,7 @@
 #include "render/scene/occupancy.h"
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -38,6 +39,19 @@ int SceneOptions::levelsIn(const stack::Stack& s) const
 Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction& tf, const SceneOptions& options)
     : mStack(std::move(shared)), mOptions(options), mTable(tf, options.step)
 {
+    build(nullptr);
+}
+
+Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction& tf, const SceneOptions& options,
+             const WholeOf& whole)
+    : mStack(std::move(shared)), mOptions(options), mTable(tf, options.step)
+{
+    build(&whole);
+}
+
+void Scene::build(const WholeOf* whole)
+{
+    const SceneOptions& options = mOptions;
     if (!mStack) throw Error("render: Scene needs a stack");
     const stack::Stack& s = *mStack;
     options.validateFor(s);
@@ -50,8 +64,8 @@ Scene::Scene(std::shared_ptr<const stack::Stack> shared, const TransferFunction&
     }
     const Vec3d vs = d.voxelSize();
     mStepWorld = options.step * std::min({vs[0], vs[1], vs[2]});
-    frameBounds();
-    buildSkipping();
+    frameBounds(whole);
+    buildSkipping(whole);
     buildNormals();
 }
 
@@ -72,16 +86,16 @@ void Scene::check(const SceneOptions& f) const
 }
 
 /// The index box and the world bounds the default camera frames.
-void Scene::frameBounds()
+void Scene::frameBounds(const WholeOf* whole)
 {
     const stack::Stack& s = *mStack;
     const FloatGrid& d = *s.density;
-    const CoordBBox cb = d.evalActiveVoxelBoundingBox();
+    const CoordBBox cb = whole ? whole->densityBox : d.evalActiveVoxelBoundingBox();
     if (cb.empty()) throw Error("the density grid has no active voxels");
     mIndexBox = BBoxd(cb.min().asVec3d(), cb.max().asVec3d());
     // The camera frames the normal set N (the visible voxels and their 1-voxel rim), which does
     // not depend on the estimator's radius as the stored density's box does.
-    CoordBBox fb = s.levels.empty() ? cb : s.levels[0]->evalActiveVoxelBoundingBox();
+    CoordBBox fb = whole ? whole->normalBox : s.levels.empty() ? cb : s.levels[0]->evalActiveVoxelBoundingBox();
     if (fb.empty()) fb = cb;
     mWorldMin = glm::dvec3(INFINITY);
     mWorldMax = glm::dvec3(-INFINITY);
@@ -94,14 +108,16 @@ void Scene::frameBounds()
 }
 
 /// The occupancy, the density bricks and the leaf map, and the box skipping rays are clipped to.
-void Scene::buildSkipping()
+void Scene::buildSkipping(const WholeOf* whole)
 {
     const FloatGrid& d = *mStack->density;
     // the density blocks the occupancy build gathers become the walk's bricks (and the pack's
     // record indices per brick, as many bytes again): none past the budget, the walk then
     // gathers each leaf's block when it enters it
     DensityBricks::Collector blocks(mOptions.brickBytes);
-    mOcc = buildOccupancy(d, mTable, blocks.sink());
+    std::optional<OccupancyRegion> region;
+    if (whole) region = OccupancyRegion{whole->cells, whole->densityBox};
+    mOcc = buildOccupancy(d, mTable, blocks.sink(), region ? &*region : nullptr);
     const bool overflowed = blocks.overflowed();
     mBricks = blocks.finish();
     if (mBricks.empty() && !overflowed && mOcc->tree().leafCount() > 0) // the background shows: none gathered

@@ -40,12 +40,26 @@ struct SceneOptions {
     int levelsIn(const stack::Stack& stack) const;
 };
 
+/// A scene that is one part of a whole stack (a distributed render, docs/ARCHITECTURE.md): the
+/// part's grids hold its owned box grown by a one-voxel halo, and its frames composite exactly
+/// the whole's lattice points whose cells lie in `cells`, on the whole's lattice, framed as the
+/// whole is.
+struct WholeOf {
+    openvdb::CoordBBox cells;      ///< the cells (floor of a sample) this part composites
+    openvdb::CoordBBox densityBox; ///< the whole density's active box (it anchors each ray's lattice)
+    openvdb::CoordBBox normalBox;  ///< the whole level 0's active box (the default camera frames it)
+};
+
 class Scene {
 public:
     /// Throws Error when `stack` is null, level 0's transform differs from the density's or another
     /// level's is neither the density's nor a power-of-two coarsening of it, or the
     /// density has no active voxels; UsageError when the options do not fit the stack.
     Scene(std::shared_ptr<const stack::Stack> stack, const TransferFunction& tf, const SceneOptions& options);
+    /// A scene of one part of a whole (WholeOf): its occupancy holds only the part's cells, its
+    /// index box and world bounds are the whole's.
+    Scene(std::shared_ptr<const stack::Stack> stack, const TransferFunction& tf, const SceneOptions& options,
+          const WholeOf& whole);
     const stack::Stack& stack() const { return *mStack; }
     const std::shared_ptr<const stack::Stack>& sharedStack() const { return mStack; }
     const SceneOptions& options() const { return mOptions; }
@@ -73,13 +87,14 @@ public:
     double step() const { return mOptions.step; }
 
 private:
-    void frameBounds();
-    void buildSkipping();
+    void frameBounds(const WholeOf* whole);
+    void buildSkipping(const WholeOf* whole);
     void buildNormals();
 
     std::shared_ptr<const stack::Stack> mStack;
     SceneOptions mOptions;
     TransferTable mTable;
+    void build(const WholeOf* whole);
     openvdb::MaskGrid::Ptr mOcc;
     DensityBricks mBricks;
     LeafMap mLeafMap;
