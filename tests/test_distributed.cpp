@@ -1,16 +1,29 @@
-// exshade tests: the distributed prep under mpirun (distributed/prep.h), on this one machine
-// (--oversubscribe, as root in CI --allow-run-as-root). At 1, 2, 3 and 4 ranks, on an analytic
+// exshade tests: the distributed prep and render under mpirun (distributed/prep.h, render.h), on
+// this one machine (--oversubscribe, as root in CI --allow-run-as-root).
+// Prep: at 1, 2, 3 and 4 ranks, on an analytic
 // scene whose k-d parts cut through its surface and on Colin27, the partitioned stack reads as
 // the one-process stack at --coarse-bound 0 bit for bit (density and every level); more parts
 // than ranks too. A rank that fails (rank 1 alone is given a memory limit its parts exceed)
 // stops every rank: exit status 1, one error line naming the rank and the problem, no manifest
 // and no parts folder; a missing input fails on rank 0 alike. Without mpirun --parts runs the
 // same path in one process.
+// Render: at 1 to 4 ranks, on the same scenes in 4 and 5 parts and from two views, the EXR (colour,
+// term layers, depth and normals) is the one-process render's to float rounding with
+// --termination 1, and with the default termination within the bounds docs/SCALING.md states,
+// checked per pixel against the one-process frame's sums: colour within 1 - A, depth behind by at
+// most (1 - A) / A of the ray's chord, the normal within 2 (1 - A) / |N| of the sum's length |N|.
+// A rank missing its part, more ranks than parts, or a stack that is not partitioned stops every
+// rank with one error line and no image.
+#include "image/image_io.h"
+#include "render/renderer.h"
 #include "stack/parts.h"
 #include "stack/stack_file.h"
 #include "support/testing.h"
+#include "tools/exshade-render/render_tool.h"
 #include <gtest/gtest.h>
+#include <cmath>
 #include <filesystem>
+#include <sstream>
 
 using namespace exshade;
 namespace fs = std::filesystem;
@@ -114,4 +127,152 @@ TEST(DistributedPrep, AFailingRankStopsEveryRankWithOneErrorAndNoOutput)
     EXPECT_EQ(errorLines(log, "exshade-prep: error: "), 1) << log;
     EXPECT_NE(log.find("exshade-prep: error: rank 0: " + dir() + "/nothing.nii"), std::string::npos) << log;
     EXPECT_FALSE(tst::exists(out));
+}
+
+namespace {
+
+/// exshade-render's arguments, as a vector for parse().
+std::vector<std::string> words(const std::string& s)
+{
+    std::istringstream is(s);
+    std::vector<std::string> w;
+    for (std::string x; is >> x;) w.push_back(x);
+    return w;
+}
+
+/// The one-process frame's raw sums (RenderOptions::sums) for the render arguments `args`.
+image::Image oneProcessSums(const std::string& stackPath, const std::string& args)
+{
+    std::vector<std::string> w = words("exshade-render " + stackPath + " -o unused.exr " + args);
+    std::vector<char*> argv;
+    for (auto& x : w) argv.push_back(x.data());
+    const tools::render::Cli cli = tools::render::parse(int(argv.size()), argv.data());
+    auto st = std::make_shared<stack::Stack>(stack::readStack(stackPath, {false}));
+    render::RenderOptions ro = tools::render::renderOptionsFor(cli, *st);
+    ro.sums = true;
+    ro.progress = false;
+    const render::Scene scene(st, tools::render::transferFunctionFor(cli, *st), ro);
+    return render::render(scene, render::cameraFor(scene, cli.camera), ro);
+}
+
+/// The world diagonal of the stack's density box: the longest chord a ray has through it.
+double chordBound(const std::string& stackPath)
+{
+    const stack::Stack st = stack::readStack(stackPath, {false});
+    const auto b = st.density->evalActiveVoxelBoundingBox();
+    return (st.density->indexToWorld(b.max().asVec3d() + openvdb::Vec3d(1)) - st.density->indexToWorld(b.min().asVec3d())).length();
+}
+
+int channel(const image::ExrContents& e, const std::string& name)
+{
+    for (size_t c = 0; c < e.channels.size(); ++c)
+        if (e.channels[c] == name) return int(c);
+    ADD_FAILURE() << "no channel " << name;
+    return 0;
+}
+
+void expectWithinBounds(const std::string& stackPath, const std::string& args, const image::ExrContents& d,
+                        const std::string& what)
+{
+    const image::Image s = oneProcessSums(stackPath, args);
+    const double A = 0.998, L = chordBound(stackPath); // the default termination
+    ASSERT_EQ(d.width, s.width);
+    ASSERT_EQ(d.height, s.height);
+    const size_t nc = d.channels.size();
+    const int rgba[4] = {channel(d, "R"), channel(d, "G"), channel(d, "B"), channel(d, "A")};
+    const int Z = channel(d, "Z"), nxyz[3] = {channel(d, "N.X"), channel(d, "N.Y"), channel(d, "N.Z")};
+    int beyond = 0, covered = 0;
+    double worstColour = 0, worstDepth = 0;
+    for (size_t i = 0; i < size_t(s.width) * size_t(s.height); ++i) {
+        const float* px = &d.pixels[i * nc];
+        const float As = s.rgba[i * 4 + 3];
+        if (As > 0) ++covered;
+        for (int c = 0; c < 4; ++c) { // colour: within 1 - A (a sample's colour is at most 1)
+            const double e = std::fabs(double(px[rgba[c]]) - s.rgba[i * 4 + size_t(c)]);
+            worstColour = std::max(worstColour, e);
+            if (e > (1.0 - A) + 1e-5) ++beyond;
+        }
+        if (!(As > 0)) continue;
+        // depth: behind the one-process depth by at most (1 - A) / A of the chord
+        const double zs = s.depth[i] / As, dz = double(px[Z]) - zs;
+        worstDepth = std::max(worstDepth, std::fabs(dz));
+        if (dz < -1e-4 * (1 + zs) || dz > (1.0 - A) / A * L + 1e-4 * (1 + zs)) ++beyond;
+        // the normal: within 2 (1 - A) / |N| of the one-process unit normal
+        const openvdb::Vec3d N(s.normal[i * 3], s.normal[i * 3 + 1], s.normal[i * 3 + 2]);
+        if (N.length() > 1e-3) {
+            const openvdb::Vec3d nd(px[nxyz[0]], px[nxyz[1]], px[nxyz[2]]);
+            if ((nd - N / N.length()).length() > 2 * (1.0 - A) / N.length() + 1e-4) ++beyond;
+        }
+    }
+    EXPECT_GT(covered, 200) << what;
+    EXPECT_EQ(beyond, 0) << what << ": worst colour " << worstColour << ", worst depth " << worstDepth;
+}
+
+void expectRenderAcrossRanks(const std::string& input, const std::string& name, int parts)
+{
+    const std::string m = dir() + "/" + name + "-render.vdb";
+    std::string log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + input + " -o " + m + " --parts " + std::to_string(parts) + " --quiet", &log), 0) << log;
+    const std::string views[] = {"", " --azimuth 137 --elevation -41"};
+    for (const std::string& view : views) {
+        const std::string common = " --res 72,56 --float --depth --normals" + view;
+        const std::string exact = common + " --termination 1 --layers";
+        const std::string one = dir() + "/" + name + "-one.exr";
+        ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + m + " -o " + one + exact + " --quiet", &log), 0) << log;
+        const auto o = image::readExr(one);
+        for (const int ranks : {1, 2, 3, 4}) {
+            const std::string what = name + ", " + std::to_string(ranks) + " rank(s)" + view;
+            const std::string out = dir() + "/" + name + "-" + std::to_string(ranks) + ".exr";
+            ASSERT_EQ(tst::run(mpirun(ranks) + tst::bin("exshade-render") + " " + m + " -o " + out + exact + " --quiet", &log), 0) << log;
+            const auto d = image::readExr(out);
+            ASSERT_EQ(d.channels, o.channels) << what;
+            ASSERT_EQ(d.pixels.size(), o.pixels.size()) << what;
+            double worst = 0; // to float rounding: relative to the value
+            for (size_t i = 0; i < o.pixels.size(); ++i)
+                worst = std::max(worst, std::fabs(double(d.pixels[i]) - o.pixels[i]) / (1.0 + std::fabs(o.pixels[i])));
+            EXPECT_LT(worst, 2e-6) << what << ", --termination 1";
+            // the default termination: within the bounds, against the one-process frame's sums
+            ASSERT_EQ(tst::run(mpirun(ranks) + tst::bin("exshade-render") + " " + m + " -o " + out + common + " --quiet", &log), 0) << log;
+            expectWithinBounds(m, common, image::readExr(out), what);
+        }
+    }
+}
+
+} // namespace
+
+TEST(DistributedRender, AnalyticSceneMatchesTheOneProcessImageAtAnyRankCount)
+{
+    expectRenderAcrossRanks(torus(), "torus", 5);
+}
+
+TEST(DistributedRender, Colin27MatchesTheOneProcessImageAtAnyRankCount)
+{
+    expectRenderAcrossRanks("/usr/share/mricron/templates/ch2bet.nii.gz", "colin27", 4); // mricron-data
+}
+
+TEST(DistributedRender, AFailingRankStopsEveryRankWithOneErrorAndNoImage)
+{
+    const std::string m = dir() + "/render-fail.vdb", out = dir() + "/render-fail.exr";
+    std::string log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + torus() + " -o " + m + " --parts 2 --quiet", &log), 0) << log;
+    // more ranks than parts
+    EXPECT_EQ(tst::run(mpirun(3) + tst::bin("exshade-render") + " " + m + " -o " + out + " --quiet", &log), 2) << log;
+    EXPECT_EQ(errorLines(log, "exshade-render: error: "), 1) << log;
+    EXPECT_NE(log.find("run at most 2 ranks"), std::string::npos) << log;
+    // a stack that is not partitioned
+    const std::string whole = dir() + "/render-whole.vdb";
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + torus() + " -o " + whole + " --quiet", &log), 0) << log;
+    EXPECT_EQ(tst::run(mpirun(2) + tst::bin("exshade-render") + " " + whole + " -o " + out + " --quiet", &log), 2) << log;
+    EXPECT_EQ(errorLines(log, "exshade-render: error: "), 1) << log;
+    EXPECT_NE(log.find("not a partitioned stack"), std::string::npos) << log;
+    // rank 1's part is missing: every rank stops, rank 0 names rank 1 and the part
+    const std::string part = dir() + "/" + stack::partFileName(m, 1);
+    ASSERT_TRUE(tst::exists(part));
+    fs::remove(part);
+    EXPECT_EQ(tst::run(mpirun(2) + tst::bin("exshade-render") + " " + m + " -o " + out + " --preview " + dir() +
+                           "/render-fail.png --quiet", &log), 1) << log;
+    EXPECT_EQ(errorLines(log, "exshade-render: error: "), 1) << log;
+    EXPECT_NE(log.find("exshade-render: error: rank 1: " + m + ": part 1 ("), std::string::npos) << log;
+    EXPECT_FALSE(tst::exists(out));
+    EXPECT_FALSE(tst::exists(dir() + "/render-fail.png"));
 }
