@@ -7,7 +7,8 @@
 // stops every rank: exit status 1, one error line naming the rank and the problem, no manifest
 // and no parts folder; a missing input fails on rank 0 alike. Without mpirun --parts runs the
 // same path in one process.
-// Render: at 1 to 4 ranks, on the same scenes in 4 and 5 parts and from two views, the EXR (colour,
+// Render: at 1 to 4 ranks, on the same scenes in 4 and 5 parts, and on sparse blobs in cubes most
+// of which hold nothing, from two views, the EXR (colour,
 // term layers, depth and normals) is the one-process render's to float rounding with
 // --termination 1, and with the default termination within the bounds docs/SCALING.md states,
 // checked per pixel against the one-process frame's sums: colour within 1 - A, depth behind by at
@@ -204,15 +205,15 @@ void expectWithinBounds(const std::string& stackPath, const std::string& args, c
             if ((nd - N / N.length()).length() > 2 * (1.0 - A) / N.length() + 1e-4) ++beyond;
         }
     }
-    EXPECT_GT(covered, 200) << what;
+    EXPECT_GT(covered, 40) << what; // (1% of the 72 x 56 pixels)
     EXPECT_EQ(beyond, 0) << what << ": worst colour " << worstColour << ", worst depth " << worstDepth;
 }
 
-void expectRenderAcrossRanks(const std::string& input, const std::string& name, int parts)
+void expectRenderAcrossRanks(const std::string& input, const std::string& name, const std::string& partition)
 {
     const std::string m = dir() + "/" + name + "-render.vdb";
     std::string log;
-    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + input + " -o " + m + " --parts " + std::to_string(parts) + " --quiet", &log), 0) << log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + input + " -o " + m + " " + partition + " --quiet", &log), 0) << log;
     const std::string views[] = {"", " --azimuth 137 --elevation -41"};
     for (const std::string& view : views) {
         const std::string common = " --res 72,56 --float --depth --normals" + view;
@@ -242,12 +243,27 @@ void expectRenderAcrossRanks(const std::string& input, const std::string& name, 
 
 TEST(DistributedRender, AnalyticSceneMatchesTheOneProcessImageAtAnyRankCount)
 {
-    expectRenderAcrossRanks(torus(), "torus", 5);
+    expectRenderAcrossRanks(torus(), "torus", "--parts 5");
+}
+
+TEST(DistributedRender, SparseBlobsInCubesMostlyEmptyMatchTheOneProcessImage)
+{
+    const std::string in = dir() + "/blobs.vdb";
+    std::string log;
+    ASSERT_EQ(tst::run(std::string(EXSHADE_SCENES) + " sparse-blobs -o " + in + " --size 96,96,96", &log), 0) << log;
+    expectRenderAcrossRanks(in, "blobs", "--part-size 16");
+    // the case it is for: parts with nothing stored, which tile the bounds with the others
+    const std::string m = dir() + "/blobs-render.vdb";
+    const auto manifest = stack::readManifest(m);
+    ASSERT_TRUE(manifest);
+    int empty = 0;
+    for (size_t i = 0; i < manifest->parts.size(); ++i) empty += stack::readPart(m, *manifest, i).density->activeVoxelCount() == 0;
+    EXPECT_GT(empty, 10) << manifest->parts.size() << " parts";
 }
 
 TEST(DistributedRender, Colin27MatchesTheOneProcessImageAtAnyRankCount)
 {
-    expectRenderAcrossRanks("/usr/share/mricron/templates/ch2bet.nii.gz", "colin27", 4); // mricron-data
+    expectRenderAcrossRanks("/usr/share/mricron/templates/ch2bet.nii.gz", "colin27", "--parts 4"); // mricron-data
 }
 
 TEST(DistributedRender, AFailingRankStopsEveryRankWithOneErrorAndNoImage)

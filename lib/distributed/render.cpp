@@ -65,7 +65,8 @@ PartitionedScene::PartitionedScene(const World& world, const std::string& path) 
             volume += p.owned.volume();
         }
         if (volume != all.volume())
-            throw FileError(path, "its parts' boxes do not tile a box (a render over MPI ranks needs them to)");
+            throw FileError(path, "its parts do not tile a box, as exshade-prep writes them (a render over MPI ranks "
+                                  "needs them to): re-make the stack with exshade-prep");
         for (const auto& p : mManifest.parts) {
             CoordBBox cells = p.owned;
             for (int a = 0; a < 3; ++a) {

@@ -314,7 +314,8 @@ PrepResult prepareParts(const io::Volume& volume, const PrepOptions& o, const Pa
     for (const size_t i : which) {
         const openvdb::CoordBBox& box = b.boxes[i];
         auto [sets, normals] = prepareBrick(volume, o, b, heldBox(box));
-        if (sets.density->tree().activeVoxelCount() == 0) continue; // nothing stored here
+        // (a part with nothing stored is written too: the parts tile the bounds, as a render
+        // over MPI ranks needs them to, docs/STACK_FORMAT.md)
         Stack part;
         part.density = sets.density;
         part.gradient = normals.gradient;

@@ -15,7 +15,7 @@ MaskGrid::Ptr buildOccupancy(const FloatGrid& d, const TransferTable& table, con
     auto occ = MaskGrid::create(false);
     occ->setTransform(d.transform().copy());
     const CoordBBox cb = d.evalActiveVoxelBoundingBox();
-    if (cb.empty()) return occ;
+    if (cb.empty() && !region) return occ; // (a part without voxels may still show the background)
     auto& ot = occ->tree();
     const float bg = d.background();
     if (table.anyVisible(bg, bg)) {
