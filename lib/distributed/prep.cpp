@@ -143,12 +143,32 @@ std::vector<size_t> partsOfRank(const stack::PartPlan& plan, int rank, int size,
     return mine;
 }
 
-/// A rank's parts for rank 0: its counts, then the number of parts and each one's index.
-std::string encodeParts(const std::vector<size_t>& index, uint64_t bytes, uint64_t density, uint64_t normals)
+/// A box as six integers (an empty one too: min > max).
+void writeBox(std::ostream& os, const CoordBBox& b)
+{
+    for (int a = 0; a < 3; ++a) os << ' ' << b.min()[a];
+    for (int a = 0; a < 3; ++a) os << ' ' << b.max()[a];
+}
+
+bool readBox(std::istream& is, CoordBBox& b)
+{
+    for (int a = 0; a < 3; ++a) is >> b.min()[a];
+    for (int a = 0; a < 3; ++a) is >> b.max()[a];
+    return bool(is);
+}
+
+/// A rank's parts for rank 0: its counts, then the number of parts and each one's index and its
+/// active boxes (stack::Part::density, normals).
+std::string encodeParts(const std::vector<size_t>& index, const std::vector<stack::Part>& written, uint64_t bytes,
+                        uint64_t density, uint64_t normals)
 {
     std::ostringstream os;
     os << bytes << ' ' << density << ' ' << normals << ' ' << index.size();
-    for (const size_t i : index) os << ' ' << i;
+    for (size_t k = 0; k < index.size(); ++k) {
+        os << ' ' << index[k];
+        writeBox(os, written.at(k).density.value_or(CoordBBox()));
+        writeBox(os, written.at(k).normals.value_or(CoordBBox()));
+    }
     return os.str();
 }
 
@@ -235,10 +255,10 @@ PrepRun prepare(const World& world, const std::string& input, const std::string&
     lap("classify, gradient and smooth in parts");
 
     // 4. rank 0 gathers the parts and writes the manifest
-    const auto lists = world.gather(encodeParts(index, writer->bytes(), density, normals), root);
+    const auto lists = world.gather(encodeParts(index, writer->parts(), writer->bytes(), density, normals), root);
     step(world, [&] {
         if (!isRoot) return;
-        std::vector<size_t> all;
+        std::vector<std::pair<size_t, stack::Part>> all; // (its index in the partition, the part)
         for (const auto& text : lists) {
             std::istringstream is(text);
             uint64_t b = 0, d = 0, n = 0;
@@ -249,13 +269,16 @@ PrepRun prepare(const World& world, const std::string& input, const std::string&
             run.normalVoxels += n;
             for (size_t k = 0; k < count; ++k) {
                 size_t i = 0;
-                if (!(is >> i) || i >= boxes.size()) throw Error("internal: a rank's list of parts is unreadable");
-                all.push_back(i);
+                CoordBBox d, n;
+                if (!(is >> i) || i >= boxes.size() || !readBox(is, d) || !readBox(is, n))
+                    throw Error("internal: a rank's list of parts is unreadable");
+                all.push_back({i, {stack::partFileName(output, long(i)), boxes[i], d.empty() ? CoordBBox() : d,
+                                   n.empty() ? CoordBBox() : n}});
             }
         }
-        std::sort(all.begin(), all.end());
+        std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first < b.first; }); // the partition's order
         std::vector<stack::Part> ordered;
-        for (const size_t i : all) ordered.push_back({stack::partFileName(output, long(i)), boxes[i]});
+        for (auto& [i, part] : all) ordered.push_back(std::move(part));
         run.parts = ordered.size();
         writer->setParts(std::move(ordered), run.bytes);
         run.result.stack.info.toolVersion = toolVersion;

@@ -10,43 +10,39 @@ using namespace openvdb;
 
 namespace {
 
-/// The bounding box of the grid's active values within `box`.
-template<typename GridT>
-CoordBBox activeBoxWithin(const GridT& grid, const CoordBBox& box)
+/// Part i of the manifest read as a stack, checked to be on `transform` (when given) with every
+/// level on its density's grid.
+std::shared_ptr<stack::Stack> readPartOn(const std::string& path, const stack::Manifest& m, size_t i,
+                                         const math::Transform* transform)
 {
-    CoordBBox b;
-    for (auto it = grid.cbeginValueOn(); it; ++it) {
-        if (it.isVoxelValue()) {
-            if (box.isInside(it.getCoord())) b.expand(it.getCoord());
-            continue;
-        }
-        CoordBBox t;
-        it.getBoundingBox(t);
-        t.intersect(box);
-        if (!t.empty()) b.expand(t);
-    }
-    return b;
+    auto s = std::make_shared<stack::Stack>(stack::readPart(path, m, i));
+    const std::string where = "part " + std::to_string(i) + " (" + m.parts[i].file + ")";
+    if (transform && s->density->transform() != *transform)
+        throw FileError(path, where + ": its density is not on the transform of the rank's first part");
+    for (const auto& level : s->levels)
+        if (level->transform() != s->density->transform())
+            throw FileError(path, where + ": grid '" + level->getName() +
+                                      "' is not on the density's grid (a part holds every grid at one resolution)");
+    return s;
 }
 
-/// The union of every rank's boxes (empty when all are).
-CoordBBox unionOver(const World& world, const CoordBBox& mine)
+/// The level grids of `s` replaced by empty grids of the same name and transform: once a Scene's
+/// normal pack is built, the renderer reads only their count.
+void releaseLevels(stack::Stack& s)
 {
-    std::vector<int64_t> v(6, INT64_MAX);
-    if (!mine.empty())
-        for (int a = 0; a < 3; ++a) {
-            v[size_t(a)] = mine.min()[a];
-            v[size_t(3 + a)] = -int64_t(mine.max()[a]);
-        }
-    v = world.minimum(std::move(v));
-    if (v[0] == INT64_MAX) return CoordBBox();
-    return CoordBBox(Coord(int(v[0]), int(v[1]), int(v[2])), Coord(int(-v[3]), int(-v[4]), int(-v[5])));
+    for (auto& level : s.levels) {
+        auto empty = Vec3SGrid::create(Vec3s(0.0f));
+        empty->setTransform(level->transform().copy());
+        empty->setName(level->getName());
+        empty->setVectorType(level->getVectorType());
+        level = empty;
+    }
 }
 
 } // namespace
 
 PartitionedScene::PartitionedScene(const World& world, const std::string& path) : mWorld(world), mPath(path)
 {
-    CoordBBox density, normals; // this rank's parts' active boxes, within their owned boxes
     step(world, [&] {
         auto m = stack::readManifest(path);
         if (!m) throw UsageError(path + ": not a partitioned stack; a render over MPI ranks reads one (exshade-prep "
@@ -56,17 +52,23 @@ PartitionedScene::PartitionedScene(const World& world, const std::string& path) 
         if (R > n)
             throw UsageError(path + ": " + std::to_string(n) + " part(s) for " + std::to_string(R) +
                              " ranks: a rank renders one part at least, so run at most " + std::to_string(n) + " ranks");
-        // the parts must tile a box (a k-d partition or cubes do): then every cell outside it
-        // that a sample can blend is next to exactly one part's outer face
-        CoordBBox all;
+        // the parts must tile a box, as exshade-prep writes them: then every cell outside it that
+        // a sample can blend is next to exactly one part's outer face
+        CoordBBox all, density, normals;
         uint64_t volume = 0;
         for (const auto& p : mManifest.parts) {
             all.expand(p.owned);
             volume += p.owned.volume();
+            if (!p.density || !p.normals)
+                throw FileError(path, "its parts' active boxes are not recorded (exshade_part_<i>_density_min ...), as "
+                                      "exshade-prep records them: re-make the stack with exshade-prep");
+            density.expand(*p.density);
+            normals.expand(*p.normals);
         }
         if (volume != all.volume())
             throw FileError(path, "its parts do not tile a box, as exshade-prep writes them (a render over MPI ranks "
                                   "needs them to): re-make the stack with exshade-prep");
+        if (density.empty()) throw FileError(path, "the density grid has no active voxels");
         for (const auto& p : mManifest.parts) {
             CoordBBox cells = p.owned;
             for (int a = 0; a < 3; ++a) {
@@ -74,43 +76,29 @@ PartitionedScene::PartitionedScene(const World& world, const std::string& path) 
                 if (p.owned.max()[a] == all.max()[a]) cells.max()[a] += 1;
             }
             mRegions.emplace_back(cells.min().asVec3d(), (cells.max() + Coord(1)).asVec3d());
-            mWhole.push_back({cells, {}, {}});
+            mWhole.push_back({cells, density, normals.empty() ? density : normals});
         }
         const size_t r = size_t(world.rank());
-        for (size_t i = n * r / R; i < n * (r + 1) / R; ++i) mMine.push_back(i);
         std::vector<render::WholeOf> whole;
-        for (const size_t i : mMine) {
-            auto s = std::make_shared<stack::Stack>(stack::readPart(path, mManifest, i));
-            const std::string where = "part " + std::to_string(i) + " (" + mManifest.parts[i].file + ")";
-            if (!mStacks.empty() && s->density->transform() != stack().density->transform())
-                throw FileError(path, where + ": its density is not on the transform of part " + std::to_string(mMine[0]) + "'s");
-            for (const auto& level : s->levels)
-                if (level->transform() != s->density->transform())
-                    throw FileError(path, where + ": grid '" + level->getName() +
-                                              "' is not on the density's grid (a part holds every grid at one resolution)");
-            density.expand(activeBoxWithin(*s->density, mManifest.parts[i].owned));
-            if (!s->levels.empty()) normals.expand(activeBoxWithin(*s->levels[0], mManifest.parts[i].owned));
+        for (size_t i = n * r / R; i < n * (r + 1) / R; ++i) {
+            mMine.push_back(i);
             whole.push_back(mWhole[i]);
-            mStacks.push_back(std::move(s));
         }
         mWhole = std::move(whole);
+        mStacks.push_back(readPartOn(path, mManifest, mMine.front(), nullptr)); // its metadata and levels for the options
     });
-    const CoordBBox d = unionOver(world, density), nb = unionOver(world, normals);
-    step(world, [&] {
-        if (d.empty()) throw FileError(path, "the density grid has no active voxels");
-    });
-    for (auto& w : mWhole) {
-        w.densityBox = d;
-        w.normalBox = nb.empty() ? d : nb;
-    }
 }
 
 void PartitionedScene::build(const render::TransferFunction& tf, const render::SceneOptions& options)
 {
     step(mWorld, [&] {
-        mScenes.clear();
-        for (size_t k = 0; k < mStacks.size(); ++k)
+        if (!mScenes.empty()) throw Error("internal: PartitionedScene::build twice");
+        // one part at a time: its levels are released once its normal pack holds them
+        for (size_t k = 0; k < mMine.size(); ++k) {
+            if (k > 0) mStacks.push_back(readPartOn(mPath, mManifest, mMine[k], &mStacks.front()->density->transform()));
             mScenes.push_back(std::make_unique<render::Scene>(mStacks[k], tf, options, mWhole[k]));
+            releaseLevels(*mStacks[k]);
+        }
     });
 }
 

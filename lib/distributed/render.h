@@ -5,7 +5,8 @@
 // reads only its parts (stack::readPart: the owned box and its halo) and builds each as a Scene of
 // the whole (render/scene/scene.h, WholeOf): its cells are its owned box, grown by one cell where
 // the box lies on the outside of the partition (a sample there blends the whole's outermost
-// voxels), and the lattice anchor and camera bounds are the whole's, agreed over the ranks. So
+// voxels), and the lattice anchor and camera bounds are the whole's, from the parts' active boxes
+// the manifest records (stack/parts.h); the parts must tile a box, as exshade-prep writes them. So
 // every lattice point of a one-process frame is composited by exactly one part, at the same
 // place, with the same values. A frame renders each part's sums and composites them
 // (distributed/composite.h) into the image at the root. A failure on any rank (a missing or bad
@@ -28,13 +29,14 @@ struct FrameStats {
 
 class PartitionedScene {
 public:
-    /// Reads this rank's parts of the manifest `path` and agrees on the whole's boxes.
+    /// Reads the manifest `path` (the whole's boxes are its parts' records) and this rank's first part.
     PartitionedScene(const World& world, const std::string& path);
     /// This rank's first part: the manifest's metadata and the stack's levels.
     const stack::Stack& stack() const { return *mStacks.front(); }
     size_t partCount() const { return mManifest.parts.size(); }
     const std::vector<size_t>& mine() const { return mMine; }
-    /// Builds the scenes of this rank's parts.
+    /// Reads this rank's other parts and builds the scenes of all of them, one part at a time, each
+    /// part's level grids released once its Scene's normal pack holds them (so build runs once).
     void build(const render::TransferFunction& tf, const render::SceneOptions& options);
     /// The camera of the whole (its world bounds), as a one-process render frames it.
     render::Camera camera(const render::CameraOptions& options) const;

@@ -136,14 +136,6 @@ uint64_t World::sum(uint64_t value) const
     return m;
 }
 
-std::vector<int64_t> World::minimum(std::vector<int64_t> values) const
-{
-    if (!initialised_ || values.empty()) return values;
-    std::vector<int64_t> m(values.size());
-    check(MPI_Allreduce(values.data(), m.data(), int(values.size()), MPI_INT64_T, MPI_MIN, MPI_COMM_WORLD), "minimum");
-    return m;
-}
-
 std::vector<std::string> World::exchange(std::vector<std::string> out) const
 {
     if (out.size() != size_t(size_)) throw Error("internal: exchange of " + std::to_string(out.size()) + " messages on " +

@@ -46,8 +46,6 @@ public:
     uint64_t maximum(uint64_t value) const;
     /// The sum of every rank's `value`, on every rank.
     uint64_t sum(uint64_t value) const;
-    /// Each element the smallest of every rank's (the vectors are of one length on every rank).
-    std::vector<int64_t> minimum(std::vector<int64_t> values) const;
     /// All to all: out[r] goes to rank r (out has size() elements); returns in[r], from rank r.
     std::vector<std::string> exchange(std::vector<std::string> out) const;
 

@@ -83,7 +83,8 @@ void PartWriter::add(const Stack& part, const CoordBBox& owned, long index)
     std::error_code ec;
     const auto size = fs::file_size(path, ec);
     if (!ec) bytes_ += size;
-    parts_.push_back({file, owned});
+    parts_.push_back({file, owned, activeBoxWithin(*part.density, owned),
+                      part.levels.empty() ? CoordBBox() : activeBoxWithin(*part.levels[0], owned)});
 }
 
 void PartWriter::setParts(std::vector<Part> parts, uint64_t bytes)
@@ -102,6 +103,13 @@ void PartWriter::commit(const StackInfo& info, int levels)
         meta.insertMeta(key(i, "file"), StringMetadata(parts_[size_t(i)].file));
         meta.insertMeta(key(i, "min"), Vec3IMetadata(parts_[size_t(i)].owned.min().asVec3i()));
         meta.insertMeta(key(i, "max"), Vec3IMetadata(parts_[size_t(i)].owned.max().asVec3i()));
+        const auto box = [&](const char* what, const std::optional<CoordBBox>& b) {
+            if (!b) return;
+            meta.insertMeta(key(i, (std::string(what) + "_min").c_str()), Vec3IMetadata(b->min().asVec3i()));
+            meta.insertMeta(key(i, (std::string(what) + "_max").c_str()), Vec3IMetadata(b->max().asVec3i()));
+        };
+        box("density", parts_[size_t(i)].density);
+        box("normals", parts_[size_t(i)].normals);
     }
     // an older stack of this name (its manifest and parts) moves aside first, is restored if the
     // new one cannot take its place, and goes once it has
@@ -175,7 +183,16 @@ std::vector<Part> partsOf(const std::string& manifest, const MetaMap& meta)
         for (int j = 0; j < i; ++j)
             if (parts[size_t(j)].owned.hasOverlap(box))
                 throw FileError(manifest, "parts " + std::to_string(j) + " and " + std::to_string(i) + " own overlapping boxes");
-        parts.push_back({f, box});
+        const auto recorded = [&](const char* what) -> std::optional<CoordBBox> {
+            const auto l = meta.getMetadata<Vec3IMetadata>(key(i, (std::string(what) + "_min").c_str()));
+            const auto h = meta.getMetadata<Vec3IMetadata>(key(i, (std::string(what) + "_max").c_str()));
+            if (!l || !h) return std::nullopt;
+            const CoordBBox b(Coord(l->value()), Coord(h->value()));
+            if (!b.empty() && !box.isInside(b))
+                throw FileError(manifest, "part " + std::to_string(i) + ": " + key(i, what) + "_min / _max lie outside its owned box");
+            return b.empty() ? CoordBBox() : b;
+        };
+        parts.push_back({f, box, recorded("density"), recorded("normals")});
     }
     return parts;
 }

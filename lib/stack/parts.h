@@ -3,7 +3,9 @@
 // Contract: `NAME.vdb` is the manifest, a .vdb without grids whose file metadata is the stack's
 // (exshade_format_version and every other exshade_* key) plus exshade_parts, the part count, and
 // for each part i exshade_part_<i>_file (its path relative to the manifest's folder, inside
-// NAME.parts/) and exshade_part_<i>_min / _max (the index box it owns, inclusive). Each part file
+// NAME.parts/), exshade_part_<i>_min / _max (the index box it owns, inclusive) and
+// exshade_part_<i>_density_min / _max and _normals_min / _max (Part::density, Part::normals: an
+// empty box is written as min > max). Each part file
 // is itself a stack: every grid on the density's transform, holding the part's owned box grown by
 // a one-voxel halo (what a trilinear sample at its faces reads). Owned boxes are disjoint; read
 // together (each grid clipped to its owned box and merged), the parts make the stack a whole prep
@@ -26,7 +28,30 @@ namespace exshade::stack {
 struct Part {
     std::string file;
     openvdb::CoordBBox owned;
+    /// The bounding boxes of the part's active density voxels and active level-0 voxels within its
+    /// owned box (empty boxes when it has none): their unions over the parts are the whole stack's
+    /// (a render over MPI ranks anchors its lattice and frames its camera by them). Absent from a
+    /// manifest that does not record them.
+    std::optional<openvdb::CoordBBox> density, normals;
 };
+
+/// The bounding box of the grid's active values within `box`.
+template<typename GridT>
+openvdb::CoordBBox activeBoxWithin(const GridT& grid, const openvdb::CoordBBox& box)
+{
+    openvdb::CoordBBox b;
+    for (auto it = grid.cbeginValueOn(); it; ++it) {
+        if (it.isVoxelValue()) {
+            if (box.isInside(it.getCoord())) b.expand(it.getCoord());
+            continue;
+        }
+        openvdb::CoordBBox t;
+        it.getBoundingBox(t);
+        t.intersect(box);
+        if (!t.empty()) b.expand(t);
+    }
+    return b;
+}
 
 /// At most this many parts in one manifest (a hostile count is refused before anything is read).
 inline constexpr int kMaxParts = 1 << 14;
