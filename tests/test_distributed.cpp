@@ -16,6 +16,8 @@
 // A rank missing its part, more ranks than parts, or a stack that is not partitioned stops every
 // rank with one error line and no image.
 #include "image/image_io.h"
+#include "io/vdb_file.h"
+#include "io/vdb_write.h"
 #include "render/renderer.h"
 #include "stack/parts.h"
 #include "stack/stack_file.h"
@@ -106,6 +108,25 @@ TEST(DistributedPrep, AnalyticSceneMatchesTheOneProcessStackAtAnyRankCount)
 TEST(DistributedPrep, Colin27MatchesTheOneProcessStackAtAnyRankCount)
 {
     expectSameAcrossRanks("/usr/share/mricron/templates/ch2bet.nii.gz", "colin27"); // mricron-data
+}
+
+TEST(DistributedPrep, MergeJoinsThePartsIntoTheWholeStack)
+{
+    const std::string in = torus(), whole = dir() + "/merge-whole.vdb", parts = dir() + "/merge-parts.vdb",
+                      merged = dir() + "/merged.vdb";
+    std::string log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + in + " -o " + whole + " --coarse-bound 0 --quiet", &log), 0) << log;
+    ASSERT_EQ(tst::run(mpirun(2) + tst::bin("exshade-prep") + " " + in + " -o " + parts + " --parts 3 --quiet", &log), 0) << log;
+    ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " --merge " + parts + " -o " + merged, &log), 0) << log;
+    EXPECT_NE(log.find("(3 parts) -> " + merged), std::string::npos) << log;
+    EXPECT_FALSE(stack::readManifest(merged)) << "one stack file";
+    expectSameStack(whole, merged, "merged");
+    // a stack that is not partitioned, and an option of the prep, are bad usage
+    EXPECT_EQ(tst::run(tst::bin("exshade-prep") + " --merge " + whole + " -o " + dir() + "/m2.vdb", &log), 2) << log;
+    EXPECT_NE(log.find("is not a partitioned stack"), std::string::npos) << log;
+    EXPECT_EQ(tst::run(tst::bin("exshade-prep") + " --merge " + parts + " -o " + dir() + "/m2.vdb --scale 2", &log), 2) << log;
+    EXPECT_NE(log.find("--scale does not apply"), std::string::npos) << log;
+    EXPECT_FALSE(tst::exists(dir() + "/m2.vdb"));
 }
 
 TEST(DistributedPrep, AFailingRankStopsEveryRankWithOneErrorAndNoOutput)
@@ -281,6 +302,18 @@ TEST(DistributedRender, AFailingRankStopsEveryRankWithOneErrorAndNoImage)
     EXPECT_EQ(tst::run(mpirun(2) + tst::bin("exshade-render") + " " + whole + " -o " + out + " --quiet", &log), 2) << log;
     EXPECT_EQ(errorLines(log, "exshade-render: error: "), 1) << log;
     EXPECT_NE(log.find("not a partitioned stack"), std::string::npos) << log;
+    // a manifest without the parts' active boxes (written by an exshade before it recorded them)
+    {
+        const auto meta = io::readVdbMetadata(m).metadata;
+        openvdb::MetaMap without = *meta;
+        without.removeMeta("exshade_part_1_density_min");
+        io::writeVdbAtomically(m, openvdb::GridCPtrVec{}, without);
+        EXPECT_EQ(tst::run(mpirun(2) + tst::bin("exshade-render") + " " + m + " -o " + out + " --quiet", &log), 1) << log;
+        EXPECT_EQ(errorLines(log, "exshade-render: error: "), 1) << log;
+        EXPECT_NE(log.find("re-make the stack with exshade-prep"), std::string::npos) << log;
+        EXPECT_FALSE(tst::exists(out));
+        io::writeVdbAtomically(m, openvdb::GridCPtrVec{}, *meta);
+    }
     // rank 1's part is missing: every rank stops, rank 0 names rank 1 and the part
     const std::string part = dir() + "/" + stack::partFileName(m, 1);
     ASSERT_TRUE(tst::exists(part));

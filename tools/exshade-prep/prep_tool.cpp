@@ -108,6 +108,8 @@ cli::CommandLine commandLine(Cli& c)
     cl.number("--parts", "K", "write a partitioned stack of K parts, a k-d partition balanced by visible voxels; "
                               "under mpirun the ranks prepare them side by side (default there: one a rank; "
                               "docs/STACK_FORMAT.md)", c.parts, 0, stack::kMaxParts);
+    cl.flag("--merge", "the input is a partitioned stack: join its parts into the one stack file -o (it must fit this "
+                       "machine's memory; the same voxels, no option of the prep applies)", c.merge);
     cl.flag("--gradient", "store the gradient grid too (the renderer does not read it)", c.prep.keepGradient);
     cl.number("--threads", "N", "worker threads, 0 = all cores", c.prep.threads, 0, 1024);
     cl.flag("--verbose", "print each stage's time and the peak memory", c.verbose);
@@ -132,6 +134,17 @@ Cli parse(int argc, char** argv)
     if (c.input.empty()) throw UsageError("no input given (see --help)");
     if (c.output.empty()) throw UsageError("no output given: -o STACK.vdb");
     if (c.quiet && c.verbose) throw UsageError("--quiet and --verbose exclude each other");
+    if (c.merge) { // nothing is prepared: an option of the prep would be ignored
+        for (int i = 1; i < argc; ++i) {
+            const std::string a = argv[i], name = a.substr(0, a.find('='));
+            if (a == "--") break;
+            if (name.size() > 1 && name[0] == '-' &&
+                (name != "--merge" && name != "-o" && name != "--output" && name != "--quiet" && name != "--verbose" && name != "--threads"))
+                throw UsageError("--merge joins the parts as they are: " + name + " does not apply");
+        }
+        if (distributed::launched()) throw UsageError("--merge runs in one process, not under mpirun");
+        return c;
+    }
     if (im.window && im.percentiles) throw UsageError("--window and --percentile exclude each other");
     if (c.prep.classify.threshold && c.prep.classify.range) throw UsageError("--threshold and --range exclude each other");
     if (c.partSize && (c.partSize < 8 || c.partSize % 8))
@@ -232,6 +245,26 @@ int runDistributed(const Cli& cli, const distributed::World& world)
     return 0;
 }
 
+/// --merge: the partitioned stack read as one (readStack), written as one file.
+int runMerge(const Cli& cli)
+{
+    requireDirectoryFor(cli.output);
+    Timer total;
+    const auto manifest = stack::readManifest(cli.input);
+    if (!manifest) throw UsageError("--merge: " + cli.input + " is not a partitioned stack");
+    const stack::Stack s = stack::readStack(cli.input);
+    stack::writeStack(cli.output, s);
+    if (!cli.quiet) {
+        struct stat st;
+        const double bytes = ::stat(cli.output.c_str(), &st) == 0 ? double(st.st_size) : 0.0;
+        std::printf("exshade-prep: %s (%zu parts) -> %s, %s\n", cli.input.c_str(), manifest->parts.size(), cli.output.c_str(),
+                    formatBytes(bytes).c_str());
+        if (cli.verbose) std::printf("  time %-24s %8.3f s  (peak memory %s)\n", "total", total.seconds(),
+                                     formatBytes(double(peakMemoryBytes())).c_str());
+    }
+    exitDone(); // every output written: no teardown
+}
+
 } // namespace
 
 int run(const Cli& cli, const distributed::World& world)
@@ -239,6 +272,7 @@ int run(const Cli& cli, const distributed::World& world)
     if (!cli.help.empty()) { std::fputs(cli.help.c_str(), stdout); return 0; }
     openvdb::initialize();
     const ThreadLimit threads(cli.prep.threads);
+    if (cli.merge) return runMerge(cli);
     // (distributed: every rank checks, in step with the others)
     if (world.distributed() || cli.parts) return runDistributed(cli, world);
     requireDirectoryFor(cli.output); // fail on an unwritable output before doing the work

@@ -21,6 +21,7 @@ struct Cli {
     stack::PrepOptions prep;
     int partSize = 0; ///< > 0: write a partitioned stack, prepared in parts of this many voxels a side
     int parts = 0;    ///< > 0: a partitioned stack of this many k-d parts (under mpirun: 0 is one a rank)
+    bool merge = false; ///< the input, a partitioned stack, joined into one stack file
     bool verbose = false, quiet = false;
     std::string help; ///< the --help text, when it was asked for
     std::string commandLine;
