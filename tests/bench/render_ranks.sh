@@ -20,7 +20,7 @@ out=$(mktemp -d); trap 'rm -rf "$out"' EXIT
 "$prep" "$in" -o "$out/parts.vdb" --parts "$k" --quiet
 median() { sort -g | awk '{v[NR] = $1} END {print v[int((NR + 1) / 2)]}'; }
 now() { date +%s.%N; }
-stage() { awk -v s="$1" '$1 == s {print $2; exit}' <<<"$2"; }
+stage() { awk -v s="$1" '$1 == s && $2 ~ /^[0-9.]+$/ {print $2; exit}' <<<"$2"; }
 declare -A total frame peak wall sent
 run() { # NAME STACK COMMAND... (the command renders STACK)
   local name=$1; shift

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""The model of a distributed exshade-prep at 16 to 1024 ranks (docs/SCALING.md), fed by figures
-measured on this machine (each with the command that measured it), and a chart of it.
+"""The model of a distributed exshade-prep and exshade-render at 16 to 1024 ranks
+(docs/SCALING.md), fed by figures measured on this machine (each with the command that measured
+it), and a chart of it.
 
     /usr/bin/python3 tests/bench/scaling_model.py [CHART.png]
 
@@ -9,6 +10,12 @@ of side s = (box / R)^(1/3); a part computes its box grown by the margin m on ea
 work and memory grow by ((s + 2m) / s)^3; rank 0 reads the input alone and sends each rank its
 region (4 bytes a voxel, uncompressed: an upper bound) one after the other over a link of
 BANDWIDTH; the gather and the manifest cost latency only.
+Render: a rank's memory is a fixed part plus its share of the data (fitted to the 1, 2 and 4 rank
+measurements); its frame is its share of the one-process render's samples on CORES cores, the
+ray set-up of its part's rectangle, and direct send: a k-d part near a cube covers R^(-2/3) of
+the image, so a rank sends W H 16 R^(-2/3) bytes (RGBA floats) to the R^(2/3) bands it meets,
+and rank 0 gathers the W H 16 bytes of the image; an all-to-all of message sizes costs R
+latencies.
 """
 import sys
 
@@ -31,6 +38,33 @@ CASES = {
 }
 RANKS = [16, 64, 256, 1024]
 
+# render, measured here: tests/bench/render_ranks.sh ch2better.nii.gz 3 1 2 4 (4 k-d parts; the
+# largest rank's peak 1296, 869, 628 MiB at 1, 2, 4 ranks: fixed 405 MiB + 891 MiB / R), the
+# one-process frame of the whole stack 0.0477 s (512 x 512 default), a part's ray set-up over the
+# whole image 0.0069 s ((0.0684 - 0.0477) s for the 3 further parts at 1 rank); the 0.25 mm
+# Colin27 in 32 parts over 4 ranks: 2364 MiB a rank (mpirun -n 4 exshade-render ... --verbose),
+# so 4 (2364 - 405) MiB of data; its one-process frame taken as ch2better's times its samples
+# (1.87 M against 0.87 M, the renders' --verbose)
+RENDER_FIXED = 405 * 2**20
+RENDER_CASES = {
+    # name: (data bytes, one-process frame s on HERE_CORES)
+    "ch2better 0.5 mm": (891 * 2**20, 0.0477),
+    "Colin27 0.25 mm": (4 * (2364 - 405) * 2**20, 0.0477 * 1.87 / 0.87),
+}
+SETUP_SECONDS = 0.0069   # a part's ray set-up over all of a 512 x 512 image, on HERE_CORES
+IMAGE = 512 * 512        # pixels
+RGBA_BYTES = 16
+
+
+def render_model(data, frame, r):
+    memory = RENDER_FIXED + data / r
+    share = r ** (-2.0 / 3.0)  # of the image a part covers
+    render = (frame / r + SETUP_SECONDS * share) * HERE_CORES / CORES
+    sent = IMAGE * RGBA_BYTES * share
+    composite = sent / BANDWIDTH + r ** (2.0 / 3.0) * LATENCY + r * LATENCY
+    gather = IMAGE * RGBA_BYTES / BANDWIDTH + r * LATENCY
+    return memory, render + composite + gather, sent
+
 
 def model(n, box, m, t_import, r):
     s = (box / r) ** (1.0 / 3.0)
@@ -51,17 +85,31 @@ def main():
             s, grow, memory, time = model(n, box, m, t_import, r)
             rows.setdefault(name, []).append((r, memory, time))
             print(f"| {name} | {r} | {s:.0f} | {grow:.1f} | {memory / 2**20:.0f} MiB | {time:.1f} s |")
+    print()
+    print("| case | ranks | memory of a rank | frame (512 x 512) | sent by a rank |")
+    print("|---|---|---|---|---|")
+    frames = {}
+    for name, (data, frame) in RENDER_CASES.items():
+        for r in RANKS:
+            memory, t, sent = render_model(data, frame, r)
+            frames.setdefault(name, []).append((r, memory, t))
+            print(f"| {name} | {r} | {memory / 2**20:.0f} MiB | {t * 1e3:.1f} ms | {sent / 2**20:.3f} MiB |")
     if len(sys.argv) > 1:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+        fig, ax = plt.subplots(1, 3, figsize=(12, 3.4))
         for name, pts in rows.items():
-            ax[0].loglog([p[0] for p in pts], [p[1] / 2**20 for p in pts], "o-", label=name)
+            ax[0].loglog([p[0] for p in pts], [p[1] / 2**20 for p in pts], "o-", label="prep, " + name)
             ax[1].loglog([p[0] for p in pts], [p[2] for p in pts], "o-", label=name)
+        for name, pts in frames.items():
+            ax[0].loglog([p[0] for p in pts], [p[1] / 2**20 for p in pts], "s--", label="render, " + name)
+            ax[2].loglog([p[0] for p in pts], [p[2] * 1e3 for p in pts], "s--", label=name)
         ax[0].set(xlabel="ranks", ylabel="memory of a rank (MiB)")
         ax[1].set(xlabel="ranks", ylabel="prep time (s)")
-        ax[0].legend(fontsize=8)
+        ax[2].set(xlabel="ranks", ylabel="render frame, 512 x 512 (ms)")
+        ax[0].legend(fontsize=7)
+        ax[2].legend(fontsize=7)
         for a in ax:
             a.grid(True, which="both", alpha=0.3)
         fig.tight_layout()
