@@ -126,6 +126,9 @@ TEST(DistributedPrep, MergeJoinsThePartsIntoTheWholeStack)
     EXPECT_NE(log.find("is not a partitioned stack"), std::string::npos) << log;
     EXPECT_EQ(tst::run(tst::bin("exshade-prep") + " --merge " + parts + " -o " + dir() + "/m2.vdb --scale 2", &log), 2) << log;
     EXPECT_NE(log.find("--scale does not apply"), std::string::npos) << log;
+    EXPECT_EQ(tst::run(tst::bin("exshade-prep") + " --merge " + parts + " -o " + parts, &log), 2) << log;
+    EXPECT_NE(log.find("is the partitioned stack itself"), std::string::npos) << log;
+    EXPECT_TRUE(stack::readManifest(parts)) << "left as it was";
     EXPECT_FALSE(tst::exists(dir() + "/m2.vdb"));
 }
 

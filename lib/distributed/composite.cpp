@@ -238,72 +238,83 @@ image::Image composite(const World& world, const std::vector<Fragment>& mine, co
     const int n = world.size(), H = layout.height, me = world.rank();
     CompositeStats st;
     Timer t;
+    // every local phase ends in step(): a rank that fails (a bad message, memory) stops every rank
+    // there, none left waiting in the next collective
     // 1. direct send: each rank's rows of every fragment to the rank of their band (this rank's
     // own rows stay where they are)
     std::vector<Piece> pieces;
     std::vector<std::string> out(static_cast<size_t>(n));
-    for (int r = 0; r < n; ++r) {
-        const int b0 = bandStart(H, n, r), b1 = bandStart(H, n, r + 1);
-        Writer w;
-        for (const Fragment& f : mine) {
-            const int r0 = std::max(b0, f.y0), r1 = std::min(b1, f.y0 + f.sums.height);
-            if (r1 <= r0 || f.sums.width == 0) continue;
-            if (r == me) {
-                image::Image& sums = const_cast<image::Image&>(f.sums); // (read only)
-                pieces.push_back({f.part, f.x0, r0, f.sums.width, r1 - r0, offsetRows(planesOf(sums, layout), r0 - f.y0, f.sums.width)});
-                continue;
+    step(world, [&] {
+        for (int r = 0; r < n; ++r) {
+            const int b0 = bandStart(H, n, r), b1 = bandStart(H, n, r + 1);
+            Writer w;
+            for (const Fragment& f : mine) {
+                const int r0 = std::max(b0, f.y0), r1 = std::min(b1, f.y0 + f.sums.height);
+                if (r1 <= r0 || f.sums.width == 0) continue;
+                if (r == me) {
+                    image::Image& sums = const_cast<image::Image&>(f.sums); // (read only)
+                    pieces.push_back({f.part, f.x0, r0, f.sums.width, r1 - r0, offsetRows(planesOf(sums, layout), r0 - f.y0, f.sums.width)});
+                    continue;
+                }
+                w.ints({f.part, f.x0, r0, f.sums.width, r1 - r0});
+                writeRows(w, const_cast<image::Image&>(f.sums), layout, 0, f.sums.width, r0 - f.y0, r1 - f.y0);
             }
-            w.ints({f.part, f.x0, r0, f.sums.width, r1 - r0});
-            writeRows(w, const_cast<image::Image&>(f.sums), layout, 0, f.sums.width, r0 - f.y0, r1 - f.y0);
+            st.bytesSent += w.out.size();
+            out[size_t(r)] = std::move(w.out);
         }
-        st.bytesSent += w.out.size();
-        out[size_t(r)] = std::move(w.out);
-    }
+    });
     const std::vector<std::string> in = world.exchange(std::move(out));
     st.exchangeSeconds = t.seconds();
     t.reset();
 
     // 2. this rank's band, composited (at the root straight into the frame)
     std::deque<image::Image> received; // (stable addresses: the pieces point into them)
-    for (const std::string& m : in) {
-        Reader r(m, "fragment message");
-        while (!r.done()) {
-            Piece p;
-            p.part = r.integer();
-            p.x0 = r.integer();
-            p.y0 = r.integer();
-            p.width = r.integer();
-            p.height = r.integer();
-            if (p.part < 0 || size_t(p.part) >= layout.regions.size() || p.width <= 0 || p.height <= 0 || p.x0 < 0 ||
-                p.x0 + p.width > layout.width || p.y0 < 0 || p.y0 + p.height > H)
-                throw Error("internal: a fragment outside the frame");
-            received.push_back(blank(p.width, p.height, layout));
-            readRows(r, received.back(), layout, 0, p.width, 0, p.height);
-            p.planes = planesOf(received.back(), layout);
-            pieces.push_back(std::move(p));
-        }
-    }
     const int b0 = bandStart(H, n, me), b1 = bandStart(H, n, me + 1);
-    image::Image img = me == root ? blank(layout.width, H, layout) : blank(layout.width, b1 - b0, layout);
-    compositeBand(pieces, layout, b0, b1, img, me == root ? 0 : b0);
-    pieces.clear();
-    received.clear();
+    image::Image img;
+    step(world, [&] {
+        for (const std::string& m : in) {
+            Reader r(m, "fragment message");
+            while (!r.done()) {
+                Piece p;
+                p.part = r.integer();
+                p.x0 = r.integer();
+                p.y0 = r.integer();
+                p.width = r.integer();
+                p.height = r.integer();
+                if (p.part < 0 || size_t(p.part) >= layout.regions.size() || p.width <= 0 || p.height <= 0 || p.x0 < 0 ||
+                    p.x0 + p.width > layout.width || p.y0 < 0 || p.y0 + p.height > H)
+                    throw Error("internal: a fragment outside the frame");
+                received.push_back(blank(p.width, p.height, layout));
+                readRows(r, received.back(), layout, 0, p.width, 0, p.height);
+                p.planes = planesOf(received.back(), layout);
+                pieces.push_back(std::move(p));
+            }
+        }
+        img = me == root ? blank(layout.width, H, layout) : blank(layout.width, b1 - b0, layout);
+        compositeBand(pieces, layout, b0, b1, img, me == root ? 0 : b0);
+        pieces.clear();
+        received.clear();
+    });
     st.compositeSeconds = t.seconds();
     t.reset();
 
     // 3. the other bands gathered at the root
     if (n > 1) {
         Writer w;
-        if (me != root) writeRows(w, img, layout, 0, layout.width, 0, img.height);
+        step(world, [&] {
+            if (me != root) writeRows(w, img, layout, 0, layout.width, 0, img.height);
+        });
         st.bytesSent += w.out.size();
         const std::vector<std::string> bands = world.gather(w.out, root);
-        if (me == root)
-            for (int r = 0; r < n; ++r) {
-                if (r == root) continue;
-                Reader rd(bands[size_t(r)], "band");
-                readRows(rd, img, layout, 0, layout.width, bandStart(H, n, r), bandStart(H, n, r + 1));
-                if (!rd.done()) throw Error("internal: a band of the wrong size");
-            }
+        step(world, [&] {
+            if (me == root)
+                for (int r = 0; r < n; ++r) {
+                    if (r == root) continue;
+                    Reader rd(bands[size_t(r)], "band");
+                    readRows(rd, img, layout, 0, layout.width, bandStart(H, n, r), bandStart(H, n, r + 1));
+                    if (!rd.done()) throw Error("internal: a band of the wrong size");
+                }
+        });
         if (me != root) img = image::Image{};
     }
     st.gatherSeconds = t.seconds();

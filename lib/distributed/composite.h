@@ -8,8 +8,9 @@
 // pixel's fragments front to back in the order their parts' regions meet the pixel's ray (the
 // regions are disjoint boxes, so the order along one ray is the order of the midpoints of the
 // intervals it spends in each): C += (1 - A) C_p, A += (1 - A) A_p, and every other sum alike.
-// The root gathers the bands and ends each pixel as a one-process frame does: the depth divided
-// by the opacity, the normal normalized. A part's rays terminate on their own (its own opacity),
+// Each band ends its pixels as a one-process frame does (the depth divided by the opacity, the
+// normal normalized) and the root gathers the bands. Each local phase ends in distributed::step,
+// so a rank that fails stops every rank there. A part's rays terminate on their own (its own opacity),
 // so the colour differs from the one-process frame by at most max(1 - A, (1 - A) / A) <= 2 (1 - A)
 // for termination opacity A (docs/SCALING.md); with termination 1 only by float rounding.
 #pragma once

@@ -2,6 +2,7 @@
 #include "common/error.h"
 #include "stack/coarsen.h"
 #include <algorithm>
+#include <sstream>
 #include <climits>
 
 namespace exshade::distributed {
@@ -55,17 +56,23 @@ PartitionedScene::PartitionedScene(const World& world, const std::string& path) 
         // the parts must tile a box, as exshade-prep writes them: then every cell outside it that
         // a sample can blend is next to exactly one part's outer face
         CoordBBox all, density, normals;
-        uint64_t volume = 0;
+        using Volume = unsigned __int128; // exact: boxes lie within +-2^30 (stack::partsOf)
+        const auto volumeOf = [](const CoordBBox& b) {
+            Volume v = 1;
+            for (int a = 0; a < 3; ++a) v *= Volume(int64_t(b.max()[a]) - b.min()[a] + 1);
+            return v;
+        };
+        Volume volume = 0;
         for (const auto& p : mManifest.parts) {
             all.expand(p.owned);
-            volume += p.owned.volume();
+            volume += volumeOf(p.owned);
             if (!p.density || !p.normals)
                 throw FileError(path, "its parts' active boxes are not recorded (exshade_part_<i>_density_min ...), as "
                                       "exshade-prep records them: re-make the stack with exshade-prep");
             density.expand(*p.density);
             normals.expand(*p.normals);
         }
-        if (volume != all.volume())
+        if (volume != volumeOf(all))
             throw FileError(path, "its parts do not tile a box, as exshade-prep writes them (a render over MPI ranks "
                                   "needs them to): re-make the stack with exshade-prep");
         if (density.empty()) throw FileError(path, "the density grid has no active voxels");
@@ -86,6 +93,24 @@ PartitionedScene::PartitionedScene(const World& world, const std::string& path) 
         }
         mWhole = std::move(whole);
         mStacks.push_back(readPartOn(path, mManifest, mMine.front(), nullptr)); // its metadata and levels for the options
+    });
+    // every rank's parts on rank 0's transform (a one-process read checks every part against part
+    // 0's): its map type and matrix (a stack's transforms are linear, io/vdb_file.h)
+    const auto describe = [](const math::Transform& xf) {
+        std::ostringstream os;
+        os.precision(17);
+        os << xf.mapType();
+        const Mat4d m = xf.baseMap()->getAffineMap()->getMat4();
+        for (int r = 0; r < 4; ++r)
+            for (int c = 0; c < 4; ++c) os << ' ' << m(r, c);
+        return os.str();
+    };
+    std::string first = world.rank() == 0 ? describe(stack().density->transform()) : std::string();
+    world.broadcast(first, 0);
+    step(world, [&] {
+        if (describe(stack().density->transform()) != first)
+            throw FileError(path, "part " + std::to_string(mMine.front()) + " (" + mManifest.parts[mMine.front()].file +
+                                      "): its density is not on the transform of part 0's");
     });
 }
 

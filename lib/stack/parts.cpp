@@ -96,7 +96,7 @@ void PartWriter::setParts(std::vector<Part> parts, uint64_t bytes)
 void PartWriter::commit(const StackInfo& info, int levels)
 {
     if (!owns_) throw Error("internal: PartWriter::commit by a writer that does not own the folder");
-    if (parts_.empty()) throw FileError(manifest_, "nothing to write: no part holds a stored voxel");
+    if (parts_.empty()) throw FileError(manifest_, "nothing to write: no part was prepared");
     MetaMap meta = stackMetadata(info, levels);
     meta.insertMeta("exshade_parts", Int32Metadata(int(parts_.size())));
     for (int i = 0; i < int(parts_.size()); ++i) {
@@ -180,6 +180,10 @@ std::vector<Part> partsOf(const std::string& manifest, const MetaMap& meta)
             throw FileError(manifest, "part " + std::to_string(i) + ": '" + f.substr(0, 80) + "' is not a file in " + folder);
         const CoordBBox box(Coord(lo->value()), Coord(hi->value()));
         if (box.empty()) throw FileError(manifest, "part " + std::to_string(i) + ": its owned box is empty");
+        constexpr int kReach = 1 << 30; // (index coordinates a grid can hold, with room to grow a box)
+        for (int a = 0; a < 3; ++a)
+            if (box.min()[a] < -kReach || box.max()[a] > kReach)
+                throw FileError(manifest, "part " + std::to_string(i) + ": its owned box reaches past +-2^30");
         for (int j = 0; j < i; ++j)
             if (parts[size_t(j)].owned.hasOverlap(box))
                 throw FileError(manifest, "parts " + std::to_string(j) + " and " + std::to_string(i) + " own overlapping boxes");

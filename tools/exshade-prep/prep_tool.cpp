@@ -9,6 +9,7 @@
 #include "distributed/prep.h"
 #include "stack/parts.h"
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <memory>
 #include <sys/stat.h>
@@ -252,6 +253,9 @@ int runMerge(const Cli& cli)
     Timer total;
     const auto manifest = stack::readManifest(cli.input);
     if (!manifest) throw UsageError("--merge: " + cli.input + " is not a partitioned stack");
+    std::error_code ec;
+    if (std::filesystem::weakly_canonical(cli.input, ec) == std::filesystem::weakly_canonical(cli.output, ec))
+        throw UsageError("--merge: -o " + cli.output + " is the partitioned stack itself (its parts would be orphaned)");
     const stack::Stack s = stack::readStack(cli.input);
     stack::writeStack(cli.output, s);
     if (!cli.quiet) {
@@ -269,7 +273,10 @@ int runMerge(const Cli& cli)
 
 int run(const Cli& cli, const distributed::World& world)
 {
-    if (!cli.help.empty()) { std::fputs(cli.help.c_str(), stdout); return 0; }
+    if (!cli.help.empty()) {
+        if (world.rank() == 0) std::fputs(cli.help.c_str(), stdout); // (the help once under mpirun)
+        return 0;
+    }
     openvdb::initialize();
     const ThreadLimit threads(cli.prep.threads);
     if (cli.merge) return runMerge(cli);

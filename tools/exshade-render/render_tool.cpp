@@ -294,6 +294,17 @@ image::ExrOptions exrOptionsFor(const Cli& cli, const renderer::RenderOptions& o
     return exr;
 }
 
+void checkImageMemory(const exshade::render::CameraOptions& camera)
+{
+    // the float RGBA, depth and normal buffers (at most), and a copy to write
+    const double need = double(camera.width) * double(camera.height) * 32.0 * 2.0;
+    const double limit = double(io::memoryLimitBytes());
+    if (need > limit)
+        throw UsageError("--res " + std::to_string(camera.width) + "," + std::to_string(camera.height) +
+                         ": the image needs about " + std::to_string(int64_t(need / 1048576.0)) + " MiB, more than the " +
+                         std::to_string(int64_t(limit / 1048576.0)) + " MiB limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB)");
+}
+
 int run(const Cli& given)
 {
     if (!given.help.empty()) { std::fputs(given.help.c_str(), stdout); return 0; }
@@ -302,14 +313,7 @@ int run(const Cli& given)
     const ThreadLimit threads(cli.threads);
     requireDirectoryFor(cli.output);
     if (!cli.preview.empty()) requireDirectoryFor(cli.preview);
-    {   // resource bound, before any work: the float RGBA, depth and normal buffers (at most), and a copy to write
-        const double need = double(cli.camera.width) * double(cli.camera.height) * 32.0 * 2.0;
-        const double limit = double(io::memoryLimitBytes());
-        if (need > limit)
-            throw UsageError("--res " + std::to_string(cli.camera.width) + "," + std::to_string(cli.camera.height) +
-                             ": the image needs about " + std::to_string(int64_t(need / 1048576.0)) + " MiB, more than the " +
-                             std::to_string(int64_t(limit / 1048576.0)) + " MiB limit (physical memory, or EXSHADE_MEMORY_LIMIT_MB)");
-    }
+    checkImageMemory(cli.camera);
 
     Timer t;
     const std::shared_ptr<stack::Stack> shared = stack::loadForRendering(cli.input, cli.grid, cli.quiet);
@@ -401,6 +405,7 @@ int run(int argc, char** argv)
 
 int run(const Cli& cli, const distributed::World& world)
 {
+    if (!cli.help.empty() && world.rank() != 0) return 0; // (the help once)
     if (!cli.help.empty() || !world.distributed()) return run(cli);
     openvdb::initialize();
     const ThreadLimit threads(cli.threads);

@@ -58,6 +58,8 @@ image::ExrOptions exrOptionsFor(const Cli& cli, const exshade::render::RenderOpt
                                 const exshade::render::TransferFunction& tf, const stack::Stack& st,
                                 const exshade::render::CameraOptions& cam, const exshade::render::Camera& camera);
 
+/// UsageError naming --res when a frame of `camera`'s size would not fit the memory limit.
+void checkImageMemory(const exshade::render::CameraOptions& camera);
 /// The tool on a parsed command line (see the contract above).
 int run(const Cli& cli);
 /// run(parse(argc, argv)).
