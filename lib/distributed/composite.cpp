@@ -1,6 +1,7 @@
 #include "distributed/composite.h"
 #include "common/error.h"
 #include "common/progress.h"
+#include "render/integrate/ray_sums.h"
 #include "render/march/ray_span.h"
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -8,7 +9,6 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
-#include <limits>
 
 namespace exshade::distributed {
 
@@ -178,18 +178,19 @@ void compositeBand(const std::vector<Piece>& pieces, const FrameLayout& layout, 
                     for (const Plane& pl : p.planes)
                         for (int c = 0; c < pl.channels; ++c, ++k) acc[size_t(k)] += T * pl.at(i, c);
                 }
-                // the pixel ends as a one-process frame's does (render/integrate/ray_sums.h)
+                // the pixel ends as a one-process frame's does (render/integrate/ray_sums.h); the
+                // depth and normal sums follow rgba in the planes' order (planesOf)
                 const size_t i = size_t(y - row0) * size_t(layout.width) + size_t(x);
                 int k = 0;
                 for (const Plane& pl : outPlanes) {
                     for (int c = 0; c < pl.channels; ++c) pl.at(i, c) = acc[size_t(k + c)];
-                    if (layout.depth && pl.data == out.depth.data()) out.depth[i] = acc[3] > 0.0f ? acc[size_t(k)] / acc[3] : 0.0f;
-                    if (layout.normal && pl.data == out.normal.data()) {
-                        const float* n = &acc[size_t(k)];
-                        const float nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                        for (int c = 0; c < 3; ++c) out.normal[i * 3 + size_t(c)] = nl > 1e-6f ? n[c] / nl : 0.0f;
-                    }
                     k += pl.channels;
+                }
+                const float* sums = &acc[4];
+                if (layout.depth) out.depth[i] = render::detail::endDepth(*sums++, acc[3]);
+                if (layout.normal) {
+                    std::fill_n(&out.normal[i * 3], 3, 0.0f);
+                    render::detail::endNormal(sums, &out.normal[i * 3]);
                 }
             }
         }

@@ -11,8 +11,9 @@
 // Each band ends its pixels as a one-process frame does (the depth divided by the opacity, the
 // normal normalized) and the root gathers the bands. Each local phase ends in distributed::step,
 // so a rank that fails stops every rank there. A part's rays terminate on their own (its own opacity),
-// so the colour differs from the one-process frame by at most max(1 - A, (1 - A) / A) <= 2 (1 - A)
-// for termination opacity A (docs/SCALING.md); with termination 1 only by float rounding.
+// so the colour differs from the one-process frame by at most 1 - A for termination opacity A
+// (docs/SCALING.md gives the depth's and the normal's bounds); with termination 1 only by float
+// rounding.
 #pragma once
 #include "distributed/world.h"
 #include "image/image.h"

@@ -1,9 +1,7 @@
 #include "distributed/render.h"
 #include "common/error.h"
-#include "stack/coarsen.h"
 #include <algorithm>
 #include <sstream>
-#include <climits>
 
 namespace exshade::distributed {
 
@@ -127,6 +125,11 @@ void PartitionedScene::build(const render::TransferFunction& tf, const render::S
     });
 }
 
+void PartitionedScene::validate(const render::RenderOptions& options)
+{
+    if (!options.skip) throw UsageError("--no-skip: a render over MPI ranks marches each part's own cells through the skipping walk");
+}
+
 render::Camera PartitionedScene::camera(const render::CameraOptions& options) const
 {
     if (mScenes.empty()) throw Error("internal: PartitionedScene::camera before build");
@@ -142,7 +145,7 @@ image::Image PartitionedScene::render(const render::Camera& camera, const render
     FrameStats st;
     int termCount = 0;
     step(mWorld, [&] {
-        if (!o.skip) throw UsageError("--no-skip: a render over MPI ranks marches each part's own cells through the skipping walk");
+        validate(o);
         if (mScenes.empty()) throw Error("internal: PartitionedScene::render before build");
         image::Image sums;
         for (size_t k = 0; k < mScenes.size(); ++k) {

@@ -34,14 +34,15 @@ public:
     /// This rank's first part: the manifest's metadata and the stack's levels.
     const stack::Stack& stack() const { return *mStacks.front(); }
     size_t partCount() const { return mManifest.parts.size(); }
-    const std::vector<size_t>& mine() const { return mMine; }
+    /// UsageError for options a render over ranks cannot take: `--no-skip` (a part composites
+    /// only its own cells, through the skipping walk). render() checks it too.
+    static void validate(const render::RenderOptions& options);
     /// Reads this rank's other parts and builds the scenes of all of them, one part at a time, each
     /// part's level grids released once its Scene's normal pack holds them (so build runs once).
     void build(const render::TransferFunction& tf, const render::SceneOptions& options);
     /// The camera of the whole (its world bounds), as a one-process render frames it.
     render::Camera camera(const render::CameraOptions& options) const;
-    /// The frame at `root` (an empty image elsewhere): each part's sums, composited. The options'
-    /// `skip` must hold (a part composites only its own cells through the skipping walk).
+    /// The frame at `root` (an empty image elsewhere): each part's sums, composited (validate()).
     image::Image render(const render::Camera& camera, const render::RenderOptions& options, int root,
                         FrameStats* stats = nullptr) const;
 

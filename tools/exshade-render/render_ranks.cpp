@@ -19,7 +19,7 @@ int runDistributed(const Cli& given, const distributed::World& world)
     distributed::step(world, [&] {
         if (cli.repeat > 1) throw UsageError("--repeat: not under mpirun (benchmark one process)");
         if (!cli.grid.empty()) throw UsageError("--grid applies to a plain .vdb, and under mpirun the input is a partitioned stack");
-        if (!cli.render.skip) throw UsageError("--no-skip: a render over MPI ranks marches each part's own cells through the skipping walk");
+        distributed::PartitionedScene::validate(cli.render); // before any part is read
         checkImageMemory(cli.camera); // (on every rank: each holds a frame of sums a part)
         if (!root) return;
         requireDirectoryFor(cli.output);

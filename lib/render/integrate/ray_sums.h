@@ -13,9 +13,21 @@
 #include "render/march/lattice.h"
 #include "shading/shading.h"
 #include <glm/glm.hpp>
+#include <cmath>
 #include <cstddef>
 
 namespace exshade::render::detail {
+
+/// A pixel's depth from its sums: the opacity-weighted distance over the weight (0 when none).
+inline float endDepth(float sDepth, float weight) { return weight > 0.0f ? sDepth / weight : 0.0f; }
+/// A pixel's normal from its opacity-weighted sum n: n normalized into out, when it is not about
+/// zero (else out is left as it is: a cleared plane's zero).
+inline void endNormal(const float n[3], float* out)
+{
+    const float nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (nl > 1e-6f)
+        for (int a = 0; a < 3; ++a) out[a] = n[a] / nl;
+}
 
 template<int B, bool Layers, bool Aux>
 struct RaySums {
@@ -94,12 +106,10 @@ struct RaySums {
             if (!img.normal.empty())
                 for (int a = 0; a < 3; ++a) img.normal[pi * 3 + a] = sNormal[a];
         }
-        if (Aux && !raw && !img.depth.empty()) img.depth[pi] = wDepth > 0.0f ? sDepth / wDepth : 0.0f;
-        const float nl = Aux && !raw && !img.normal.empty() ? glm::length(sNormal) : 0.0f;
-        if (nl > 1e-6f) {
-            img.normal[pi * 3 + 0] = sNormal.x / nl;
-            img.normal[pi * 3 + 1] = sNormal.y / nl;
-            img.normal[pi * 3 + 2] = sNormal.z / nl;
+        if (Aux && !raw && !img.depth.empty()) img.depth[pi] = endDepth(sDepth, wDepth);
+        if (Aux && !raw && !img.normal.empty()) {
+            const float n[3] = {sNormal.x, sNormal.y, sNormal.z};
+            endNormal(n, &img.normal[pi * 3]);
         }
         if (Layers) {
             for (int ch = 0; ch < 3; ++ch) img.albedo[pi * 3 + ch] = alb[ch];

@@ -87,6 +87,7 @@ public:
     double step() const { return mOptions.step; }
 
 private:
+    void build(const WholeOf* whole);
     void frameBounds(const WholeOf* whole);
     void buildSkipping(const WholeOf* whole);
     void buildNormals();
@@ -94,7 +95,6 @@ private:
     std::shared_ptr<const stack::Stack> mStack;
     SceneOptions mOptions;
     TransferTable mTable;
-    void build(const WholeOf* whole);
     openvdb::MaskGrid::Ptr mOcc;
     DensityBricks mBricks;
     LeafMap mLeafMap;
