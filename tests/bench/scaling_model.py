@@ -41,7 +41,8 @@ RANKS = [16, 64, 256, 1024]
 # render, measured here: tests/bench/render_ranks.sh ch2better.nii.gz 3 1 2 4 (4 k-d parts; the
 # largest rank's peak 1296, 869, 628 MiB at 1, 2, 4 ranks: fixed 405 MiB + 891 MiB / R), the
 # one-process frame of the whole stack 0.0477 s (512 x 512 default), a part's ray set-up over the
-# whole image 0.0069 s ((0.0684 - 0.0477) s for the 3 further parts at 1 rank); the 0.25 mm
+# whole image 0.0069 s (an upper bound: (0.0684 - 0.0477) s for the 3 further parts at 1 rank,
+# their compositing included); the 0.25 mm
 # Colin27 in 32 parts over 4 ranks: 2364 MiB a rank (mpirun -n 4 exshade-render ... --verbose),
 # so 4 (2364 - 405) MiB of data; its one-process frame taken as ch2better's times its samples
 # (1.87 M against 0.87 M, the renders' --verbose)
