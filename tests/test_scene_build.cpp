@@ -10,6 +10,9 @@
 #include "render/scene/transfer_function.h"
 #include "render/march/sampler.h"
 #include "render/march/walk.h"
+#include "common/error.h"
+#include "common/lanes.h"
+#include <openvdb/math/Half.h>
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
 #include <algorithm>
@@ -103,18 +106,30 @@ TEST(Occupancy, AVisibleBackgroundFillsTheActiveBox)
     EXPECT_EQ(occ->tree().activeTileCount(), 0u);
 }
 
+namespace {
+/// A random vector in the cube of side 2 / sqrt(3) (so inside the unit ball), each component a
+/// half float's value when `half` (as a stack's levels on disk are).
+Vec3s randomShortVector(std::mt19937& rng, bool half = false)
+{
+    std::uniform_real_distribution<float> v(-0.577f, 0.577f);
+    Vec3s n(v(rng), v(rng), v(rng));
+    if (half)
+        for (int a = 0; a < 3; ++a) n[a] = float(math::half(n[a]));
+    return n;
+}
+} // namespace
+
 TEST(NormalPack, EveryRecordHoldsEachLevelsValueAtItsVoxel)
 {
     std::vector<Vec3SGrid::Ptr> levels;
     std::mt19937 rng(12);
     std::uniform_int_distribution<int> c(-30, 30);
-    std::uniform_real_distribution<float> v(-1.0f, 1.0f);
     for (int l = 0; l < 4; ++l) {
         auto g = Vec3SGrid::create(Vec3s(0.0f));
         auto acc = g->getAccessor();
         std::mt19937 place(99); // the same voxels for every level ...
         std::uniform_int_distribution<int> pc(-30, 30);
-        for (int n = 0; n < 3000; ++n) acc.setValue(Coord(pc(place), pc(place), pc(place)), Vec3s(v(rng), v(rng), v(rng)));
+        for (int n = 0; n < 3000; ++n) acc.setValue(Coord(pc(place), pc(place), pc(place)), randomShortVector(rng));
         if (l == 2) acc.setValueOff(Coord(200, 0, 0), Vec3s(0.5f)); // ... but level 2 has a leaf level 0 lacks
         if (l == 3) g->tree().prune(); // and level 3 a different layout of its own
         levels.push_back(g);
@@ -130,8 +145,10 @@ TEST(NormalPack, EveryRecordHoldsEachLevelsValueAtItsVoxel)
             ASSERT_LT(size_t(i), pack.voxels);
             ASSERT_TRUE(seen.insert(i).second) << "each voxel its own record";
             for (int l = 0; l < count; ++l)
-                ASSERT_EQ(pack.records[size_t(i) * count + l], levels[size_t(l)]->tree().getValue(it.getCoord()))
-                    << "level " << l << " at " << it.getCoord();
+                for (int a = 0; a < 3; ++a) // each component as the half float nearest it
+                    ASSERT_EQ(pack.records[(size_t(i) * count + l) * 3 + a],
+                              math::half(levels[size_t(l)]->tree().getValue(it.getCoord())[a]).bits())
+                        << "level " << l << " at " << it.getCoord();
         }
         EXPECT_EQ(seen.size(), pack.voxels);
         EXPECT_EQ(pack.index->tree().getValue(Coord(500, 500, 500)), -1);
@@ -155,7 +172,8 @@ template<int... Ls>
 void expectEveryLevelCount(render::PackedTrilinear& packed, std::vector<render::Trilinear<Vec3SGrid>>& trees,
                            const std::vector<Vec3s>& points, std::integer_sequence<int, Ls...>)
 {
-    ([&] { EXPECT_LT(worstPackedAgainstTrees<Ls + 1>(packed, trees, points), 1e-5) << (Ls + 1) << " levels"; }(), ...);
+    // the levels hold half floats' values, which the pack holds exactly: float rounding only
+    ([&] { EXPECT_LT(worstPackedAgainstTrees<Ls + 1>(packed, trees, points), 1e-6) << (Ls + 1) << " levels"; }(), ...);
 }
 } // namespace
 
@@ -166,14 +184,14 @@ TEST(NormalPack, ItsTrilinearSampleOfAnyLevelCountIsEachLevelsOwn)
     // to 3 floats past a record: ASan holds them inside the array)
     std::vector<Vec3SGrid::Ptr> levels;
     std::mt19937 rng(31);
-    std::uniform_real_distribution<float> v(-1.0f, 1.0f), pos(-21.0f, 21.0f);
+    std::uniform_real_distribution<float> pos(-21.0f, 21.0f);
     for (int l = 0; l < 8; ++l) {
         auto g = Vec3SGrid::create(Vec3s(0.0f));
         auto acc = g->getAccessor();
         for (int k = -20; k <= 20; ++k)
             for (int j = -20; j <= 20; ++j)
                 for (int i = -20; i <= 20; ++i)
-                    if ((i * 5 + j * 3 + k) % 7 != 0) acc.setValue(Coord(i, j, k), Vec3s(v(rng), v(rng), v(rng)));
+                    if ((i * 5 + j * 3 + k) % 7 != 0) acc.setValue(Coord(i, j, k), randomShortVector(rng, true));
         levels.push_back(g);
     }
     const auto pack = render::buildNormalPack(*levels[0], levels, 8);
@@ -184,6 +202,70 @@ TEST(NormalPack, ItsTrilinearSampleOfAnyLevelCountIsEachLevelsOwn)
     for (float d : {0.0f, 0.3f, 0.7f}) points.emplace_back(19.0f + d, 19.0f + d, 19.0f + d); // the far corner
     render::PackedTrilinear packed(pack);
     expectEveryLevelCount(packed, trees, points, std::make_integer_sequence<int, 8>());
+}
+
+TEST(NormalPack, ALongVectorKeepsItsDirectionAndANonFiniteOneIsRefused)
+{
+    auto g = Vec3SGrid::create(Vec3s(0.0f));
+    g->tree().setValue(Coord(0, 0, 0), Vec3s(0.6f, 0.8f, 0.0f));   // unit
+    g->tree().setValue(Coord(1, 0, 0), Vec3s(3.0f, -4.0f, 12.0f)); // 13 long: (3, -4, 12) / 13
+    g->tree().setValue(Coord(2, 0, 0), Vec3s(0.0f));               // no direction
+    const auto pack = render::buildNormalPack(*g, {g}, 1);
+    auto halves = [&](int x) {
+        const int32_t i = pack.index->tree().getValue(Coord(x, 0, 0));
+        return std::vector<uint16_t>(pack.records.get() + 3 * i, pack.records.get() + 3 * i + 3);
+    };
+    auto bits = [](double a, double b, double c) {
+        return std::vector<uint16_t>{math::half(float(a)).bits(), math::half(float(b)).bits(), math::half(float(c)).bits()};
+    };
+    EXPECT_EQ(halves(0), bits(0.6f, 0.8f, 0.0));
+    EXPECT_EQ(halves(1), bits(3.0f / 13.0f, -4.0f / 13.0f, 12.0f / 13.0f));
+    EXPECT_EQ(halves(2), bits(0, 0, 0));
+    g->tree().setValue(Coord(3, 0, 0), Vec3s(0.0f, std::nanf(""), 1.0f));
+    EXPECT_THROW(render::buildNormalPack(*g, {g}, 1), Error);
+    g->tree().setValue(Coord(3, 0, 0), Vec3s(0.0f, INFINITY, 1.0f));
+    EXPECT_THROW(render::buildNormalPack(*g, {g}, 1), Error);
+}
+
+TEST(NormalPack, HalvesWidenToTheirFloatsWithAndWithoutF16C)
+{
+    // every finite half, 4 at a time, through the build's widening and the portable one
+    size_t checked = 0;
+    for (uint32_t b = 0; b < 0x10000u; b += 4) {
+        uint16_t h[4];
+        for (int k = 0; k < 4; ++k) h[k] = uint16_t(b + uint32_t(k));
+        const lanes::F4 fast = render::widenHalves(h), portable = render::widenHalvesPortable(h);
+        for (int k = 0; k < 4; ++k) {
+            math::half x;
+            x.setBits(h[k]);
+            if (!x.isFinite()) continue;
+            ASSERT_EQ(fast[k], float(x)) << "half bits " << h[k];
+            ASSERT_EQ(portable[k], float(x)) << "half bits " << h[k];
+            ASSERT_EQ(std::signbit(portable[k]), std::signbit(float(x))) << "half bits " << h[k];
+            ++checked;
+        }
+    }
+    EXPECT_EQ(checked, 0x10000u - 2 * 0x400u); // all but the two exponents of inf and NaN
+}
+
+TEST(NormalPack, AFloatLevelIsHeldToHalfPrecision)
+{
+    // a --full-resolution stack's float levels: a blend errs by at most 2^-12 a component
+    std::vector<Vec3SGrid::Ptr> levels{Vec3SGrid::create(Vec3s(0.0f))};
+    std::mt19937 rng(5);
+    auto acc = levels[0]->getAccessor();
+    for (int k = -6; k <= 6; ++k)
+        for (int j = -6; j <= 6; ++j)
+            for (int i = -6; i <= 6; ++i) acc.setValue(Coord(i, j, k), randomShortVector(rng));
+    const auto pack = render::buildNormalPack(*levels[0], levels, 1);
+    std::vector<render::Trilinear<Vec3SGrid>> trees{render::Trilinear<Vec3SGrid>(*levels[0])};
+    std::uniform_real_distribution<float> pos(-6.0f, 6.0f);
+    std::vector<Vec3s> points;
+    for (int n = 0; n < 2000; ++n) points.emplace_back(pos(rng), pos(rng), pos(rng));
+    render::PackedTrilinear packed(pack);
+    const double worst = worstPackedAgainstTrees<1>(packed, trees, points);
+    EXPECT_LT(worst, std::sqrt(3.0) * std::ldexp(0.577, -11) + 1e-6);
+    EXPECT_GT(worst, 1e-6); // the float values were rounded
 }
 
 TEST(DensityBricks, EveryOccupancyLeafHasABrickWhoseSamplesAreTheTreesBitForBit)

@@ -39,20 +39,20 @@ CASES = {
 RANKS = [16, 64, 256, 1024]
 
 # render, measured here: tests/bench/render_ranks.sh ch2better.nii.gz 3 1 2 4 (4 k-d parts; the
-# largest rank's peak 1296, 869, 628 MiB at 1, 2, 4 ranks: fixed 405 MiB + 891 MiB / R), the
-# one-process frame of the whole stack 0.0477 s (512 x 512 default), a part's ray set-up over the
-# whole image 0.0069 s (an upper bound: (0.0684 - 0.0477) s for the 3 further parts at 1 rank,
-# their compositing included); the 0.25 mm
-# Colin27 in 32 parts over 4 ranks: 2364 MiB a rank (mpirun -n 4 exshade-render ... --verbose),
-# so 4 (2364 - 405) MiB of data; its one-process frame taken as ch2better's times its samples
-# (1.87 M against 0.87 M, the renders' --verbose)
-RENDER_FIXED = 405 * 2**20
+# largest rank's peak 983, 697, 551 MiB at 1, 2, 4 ranks: fixed 408 MiB + 575 MiB / R, least
+# squares), the one-process frame of the whole stack 0.0393 s (512 x 512 default), a part's ray
+# set-up over the whole image 0.0054 s (an upper bound: (0.0554 - 0.0393) s for the 3 further
+# parts at 1 rank, their compositing included); the 0.25 mm
+# Colin27 in 32 parts over 4 ranks: 1746 MiB a rank (mpirun -n 4 exshade-render ... --verbose,
+# median of 3), so 4 (1746 - 408) MiB of data; its one-process frame taken as ch2better's times
+# its samples (1.87 M against 0.87 M, the renders' --verbose)
+RENDER_FIXED = 408 * 2**20
 RENDER_CASES = {
     # name: (data bytes, one-process frame s on HERE_CORES)
-    "ch2better 0.5 mm": (891 * 2**20, 0.0477),
-    "Colin27 0.25 mm": (4 * (2364 - 405) * 2**20, 0.0477 * 1.87 / 0.87),
+    "ch2better 0.5 mm": (575 * 2**20, 0.0393),
+    "Colin27 0.25 mm": (4 * (1746 - 408) * 2**20, 0.0393 * 1.87 / 0.87),
 }
-SETUP_SECONDS = 0.0069   # a part's ray set-up over all of a 512 x 512 image, on HERE_CORES
+SETUP_SECONDS = 0.0054   # a part's ray set-up over all of a 512 x 512 image, on HERE_CORES
 IMAGE = 512 * 512        # pixels
 RGBA_BYTES = 16
 

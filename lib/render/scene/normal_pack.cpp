@@ -1,11 +1,14 @@
 #include "render/scene/normal_pack.h"
 #include "render/march/block.h"
 #include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include "common/error.h"
+#include <openvdb/math/Half.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tree/LeafManager.h>
 #include "stack/coarsen.h"
@@ -13,6 +16,8 @@
 namespace exshade::render {
 
 using namespace openvdb;
+
+uint16_t halfBits(float c) { return math::half(c).bits(); }
 
 NormalPack buildNormalPack(const Vec3SGrid& topology, const std::vector<Vec3SGrid::Ptr>& levels, int count, int firstLevel)
 {
@@ -41,11 +46,13 @@ NormalPack buildNormalPack(const Vec3SGrid& topology, const std::vector<Vec3SGri
     if (pack.voxels >= size_t(std::numeric_limits<int32_t>::max()))
         throw Error("the normal set has " + std::to_string(pack.voxels) + " voxels, 2^31 - 1 or more: more than the renderer can number");
     // every record is written below; then the zero record (number `voxels`, what a voxel without
-    // a record reads) and 2 more Vec3s of padding, zeroed, so that a reader may load a record in
-    // whole 4-float vectors (PackedTrilinear) without reading past the array's end
-    pack.records.reset(new Vec3s[(pack.voxels + 1) * size_t(count) + 2]);
-    std::fill(pack.records.get() + pack.voxels * size_t(count), pack.records.get() + (pack.voxels + 1) * size_t(count) + 2,
-              Vec3s(0.0f));
+    // a record reads) and kPadding more halves, zeroed, so that a reader may load a record in
+    // whole 4-half vectors (PackedTrilinear) without reading past the array's end
+    const size_t codes = 3 * size_t(count);
+    pack.records.reset(new uint16_t[(pack.voxels + 1) * codes + NormalPack::kPadding]);
+    std::fill(pack.records.get() + pack.voxels * codes, pack.records.get() + (pack.voxels + 1) * codes + NormalPack::kPadding,
+              uint16_t(0));
+    std::atomic<bool> bad{false};
     leaves.foreach([&](Int32Tree::LeafNodeType& leaf, size_t li) {
         const Vec3s* src[8] = {};
         std::vector<Vec3SGrid::ConstAccessor> accs;
@@ -58,18 +65,23 @@ NormalPack buildNormalPack(const Vec3SGrid& topology, const std::vector<Vec3SGri
         leaf.fill(-1);
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const Index i = it.pos();
-            Vec3s* r = pack.records.get() + size_t(next) * size_t(count);
+            uint16_t* r = pack.records.get() + size_t(next) * codes;
             for (int l = 0; l < count; ++l) {
                 const int f = factor[size_t(l)];
-                if (f == 1) {
-                    r[l] = src[l] ? src[l][i] : accs[size_t(l)].getValue(it.getCoord());
-                } else {
-                    r[l] = tools::BoxSampler::sample(accs[size_t(l)], stack::coarseIndexOf(it.getCoord(), f));
+                Vec3s n = f != 1 ? tools::BoxSampler::sample(accs[size_t(l)], stack::coarseIndexOf(it.getCoord(), f))
+                          : src[l] ? src[l][i] : accs[size_t(l)].getValue(it.getCoord());
+                if (!std::isfinite(n[0]) || !std::isfinite(n[1]) || !std::isfinite(n[2])) {
+                    bad = true;
+                    n = Vec3s(0.0f);
                 }
+                const float len2 = n.lengthSqr();
+                if (len2 > 1.01f) n /= std::sqrt(len2); // a hand-made stack's long vector: its direction (a unit one's rounding stays)
+                for (int a = 0; a < 3; ++a) r[3 * l + a] = halfBits(n[a]);
             }
             it.setValue(next++);
         }
     });
+    if (bad) throw Error("a normal level of the stack holds a non-finite value: re-make the stack with exshade-prep");
     return pack;
 }
 
