@@ -10,7 +10,7 @@ endfunction()
 
 exshade_library(common SOURCES common/atomic_file.cpp common/cli.cpp common/parse.cpp common/progress.cpp common/tool.cpp
                 DEPS Threads::Threads TBB::tbb CLI11::CLI11)
-exshade_library(io SOURCES io/volume.cpp io/formats.cpp io/frame.cpp io/vdb_file.cpp io/vdb_write.cpp
+exshade_library(io SOURCES io/volume.cpp io/formats.cpp io/slices.cpp io/frame.cpp io/vdb_file.cpp io/vdb_write.cpp
                 DEPS exshade_common OpenVDB::openvdb TBB::tbb exshade_nifti exshade_teem)
 exshade_library(classify SOURCES classify/classify.cpp DEPS exshade_io)
 exshade_library(gradient SOURCES gradient/gradient.cpp DEPS exshade_io)

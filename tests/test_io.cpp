@@ -2,6 +2,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "io/vdb_file.h"
+#include "io/slices.h"
 #include "io/volume.h"
 #include <nifti1_io.h>
 #include "io/vdb_write.h"
@@ -13,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <random>
 #include <unistd.h>
 
 using namespace exshade;
@@ -113,6 +115,91 @@ TEST(Nifti, AnisotropicSpacingSurvivesWriteAndRead)
     for (int k = 0; k < 7; ++k)
         for (int j = 0; j < 6; ++j)
             for (int i = 0; i < 5; ++i) ASSERT_EQ(acc.getValue({i, j, k}), vals[(k * 6 + j) * 5 + i]);
+}
+
+namespace {
+/// Slices of an array in memory; `changeOnSecondPass` alters one value the second time it is read.
+class MemorySlices final : public io::SliceSource {
+public:
+    MemorySlices(const std::vector<float>& v, std::array<int, 3> dims) : mV(v), mDims(dims) {}
+    void rewind() override { mAt = 0, ++mPass; }
+    void read(int slices, float* out) override
+    {
+        const size_t n = size_t(mDims[0]) * mDims[1] * size_t(slices);
+        ASSERT_LE(mAt + n, mV.size());
+        std::copy(mV.begin() + long(mAt), mV.begin() + long(mAt + n), out);
+        if (changeOnSecondPass && mPass == 2 && mAt == 0) out[0] = -1e9f;
+        mAt += n;
+    }
+    bool changeOnSecondPass = false;
+
+private:
+    const std::vector<float>& mV;
+    std::array<int, 3> mDims;
+    size_t mAt = 0;
+    int mPass = 0;
+};
+} // namespace
+
+TEST(Slices, TheGridIsTheWholeVolumesVoxelForVoxel)
+{
+    // dims that are no multiple of a slab or a leaf; a quarter of the voxels at the minimum
+    // (inactive background), the minimum itself in the last slab
+    const std::array<int, 3> dims{13, 21, 29};
+    std::vector<float> v(size_t(dims[0]) * dims[1] * dims[2]);
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> u(-3.0f, 5.0f);
+    for (float& x : v) x = u(rng) < -1.0f ? -7.0f : u(rng);
+    v.back() = -7.0f;
+    MemorySlices slices(v, dims);
+    const auto streamed = io::gridFromSlices(slices, dims, openvdb::math::Transform::createLinearTransform(0.5), "mem");
+    const auto whole = io::gridFromDense(v.data(), dims, {0.5, 0.5, 0.5}, "mem");
+    EXPECT_EQ(streamed->background(), -7.0f);
+    EXPECT_EQ(streamed->activeVoxelCount(), whole->activeVoxelCount());
+    EXPECT_GT(whole->activeVoxelCount(), 0u);
+    EXPECT_LT(whole->activeVoxelCount(), v.size());
+    EXPECT_EQ(streamed->transform(), whole->transform());
+    const auto a = streamed->getConstAccessor(), b = whole->getConstAccessor();
+    for (int k = -1; k <= dims[2]; ++k)
+        for (int j = -1; j <= dims[1]; ++j)
+            for (int i = -1; i <= dims[0]; ++i) {
+                const openvdb::Coord c(i, j, k);
+                ASSERT_EQ(a.getValue(c), b.getValue(c)) << c;
+                ASSERT_EQ(a.isValueOn(c), b.isValueOn(c)) << c;
+            }
+    // a source whose second pass differs from its first is refused, not half-read
+    MemorySlices changing(v, dims);
+    changing.changeOnSecondPass = true;
+    const auto msg = expectFileError([&] { io::gridFromSlices(changing, dims, openvdb::math::Transform::createLinearTransform(), "mem"); });
+    EXPECT_NE(msg.find("changed"), std::string::npos) << msg;
+}
+
+TEST(Slices, ARawFileAndItsNiftiGiveTheWholeVolumesGrid)
+{
+    // a raw file that begins with gzip's magic bytes stays raw; big-endian 16-bit voxels
+    const std::string dir = tst::tempDir("slices");
+    const std::array<int, 3> dims{17, 9, 19};
+    std::vector<uint16_t> raw(size_t(dims[0]) * dims[1] * dims[2]);
+    for (size_t i = 0; i < raw.size(); ++i) raw[i] = uint16_t(i % 5 == 0 ? 0 : (i * 7919) % 4001);
+    raw[0] = 0x1f8b;
+    writeRaw(dir + "/a.raw", raw, true, 11);
+    io::ImportOptions o;
+    o.dims = dims;
+    o.type = io::RawType::U16;
+    o.bigEndian = true;
+    o.offset = 11;
+    const auto v = io::readRaw(dir + "/a.raw", o);
+    std::vector<float> f(raw.begin(), raw.end());
+    const auto whole = io::gridFromDense(f.data(), dims, {1, 1, 1}, "mem");
+    EXPECT_EQ(v.density->activeVoxelCount(), whole->activeVoxelCount());
+    const auto a = v.density->getConstAccessor(), b = whole->getConstAccessor();
+    for (auto it = whole->tree().cbeginValueOn(); it; ++it) ASSERT_EQ(a.getValue(it.getCoord()), *it) << it.getCoord();
+    // the same voxels through a .nii.gz
+    io::writeDense(dir + "/a.nii.gz", *whole, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1)), "nii");
+    const auto n = io::readNifti(dir + "/a.nii.gz");
+    EXPECT_EQ(n.density->activeVoxelCount(), whole->activeVoxelCount());
+    const auto c = n.density->getConstAccessor();
+    for (auto it = whole->tree().cbeginValueOn(); it; ++it) ASSERT_EQ(c.getValue(it.getCoord()), *it) << it.getCoord();
 }
 
 TEST(Nifti, TruncatedFileIsRejected)

@@ -1,8 +1,9 @@
-// NIfTI-1 (libnifti2's niftiio), NRRD (teem) and raw readers. Each fills a dense x-fastest float
-// array and hands it to gridFromDense.
+// NIfTI-1 (libnifti2's niftiio), NRRD (teem) and raw readers. NIfTI and raw are read a slab at a
+// time (io/slices.h); NRRD, which teem loads whole, fills a dense float array for gridFromDense.
 #include "io/volume.h"
 #include "common/error.h"
 #include "io/frame.h"
+#include "io/slices.h"
 #include "io/vdb_file.h"
 #include <nifti1_io.h>
 #include <teem/nrrd.h>
@@ -32,7 +33,8 @@ void convert(const void* src, size_t n, float* dst, double slope, double inter)
         for (size_t i = 0; i < n; ++i) dst[i] = float(double(s[i]) * slope + inter);
 }
 
-/// Converts n voxels of type t (host byte order) to float, applying value = raw * slope + inter.
+} // namespace
+
 void convertVoxels(RawType t, const void* src, size_t n, float* dst, double slope, double inter)
 {
     switch (t) {
@@ -48,6 +50,8 @@ void convertVoxels(RawType t, const void* src, size_t n, float* dst, double slop
     case RawType::F64: convert<double>(src, n, dst, slope, inter); break;
     }
 }
+
+namespace {
 
 std::optional<RawType> niftiType(int dt)
 {
@@ -83,9 +87,10 @@ std::optional<RawType> nrrdType(int t)
     }
 }
 
-/// Dimensions in range, and the import's memory (the file's voxels of `voxelBytes`, the float
-/// copy, the grid at full occupancy) within io::memoryLimitBytes(): checked before any allocation.
-void checkDims(const std::string& path, const std::array<int, 3>& dims, size_t voxelBytes)
+/// Dimensions in range, and the import's memory within io::memoryLimitBytes(), checked before any
+/// allocation: the grid at full occupancy, and the file's voxels of `voxelBytes` with their float
+/// copy, whole or (`streamed`: io/slices.h) a slab of them.
+void checkDims(const std::string& path, const std::array<int, 3>& dims, size_t voxelBytes, bool streamed = false)
 {
     for (int d : dims)
         if (d < 1 || d > 65536)
@@ -93,7 +98,8 @@ void checkDims(const std::string& path, const std::array<int, 3>& dims, size_t v
     const double n = double(dims[0]) * dims[1] * dims[2];
     if (n > 4.0e9)
         throw FileError(path, "volume of " + std::to_string(size_t(n)) + " voxels is too large (limit 4e9)");
-    const double need = n * (double(voxelBytes) + 4.0 + 4.5), limit = double(memoryLimitBytes());
+    const double held = streamed ? double(dims[0]) * dims[1] * std::min(dims[2], kSlab) : n;
+    const double need = n * 4.5 + held * (double(voxelBytes) + 4.0), limit = double(memoryLimitBytes());
     if (need > limit) {
         std::ostringstream os;
         os << "a " << dims[0] << "x" << dims[1] << "x" << dims[2] << " volume needs about " << std::fixed
@@ -144,55 +150,37 @@ std::array<int, 3> niftiShape(const std::string& path, const nifti_image& nim)
                                   std::to_string(nim.nx) + "x" + std::to_string(nim.ny) + "x" +
                                   std::to_string(nim.nz) + "x" + std::to_string(nim.nt) + ")");
     const std::array<int, 3> dims{int(nim.nx), int(nim.ny), int(nim.nz)};
-    checkDims(path, dims, size_t(std::max(1, nim.nbyper)));
+    checkDims(path, dims, size_t(std::max(1, nim.nbyper)), true);
     return dims;
 }
 
-/// The image data (this file, or the .img of a two-file pair or ANALYZE header) must hold all
-/// its voxels before niftiio allocates them: niftiio reads short files without failing.
-void checkNiftiDataSize(const std::string& path, const nifti_image& nim)
+/// The image data file (this file, or the .img of a two-file pair or ANALYZE header), whether it
+/// is gzip-compressed, and the slope and intercept of its values (unscaled when the slope is zero
+/// or not finite; no intercept when it is not finite). An uncompressed file must hold all its
+/// voxels (a compressed one that ends early fails as it is read).
+struct NiftiData {
+    std::string file;
+    bool gzip = false;
+    double slope = 1.0, inter = 0.0;
+};
+NiftiData niftiData(const std::string& path, const nifti_image& nim)
 {
-    const std::string dataFile = nim.iname ? std::string(nim.iname) : path;
-    const bool gz = dataFile.size() > 3 && dataFile.compare(dataFile.size() - 3, 3, ".gz") == 0;
-    const double need = std::max(0.0, double(nim.iname_offset)) + double(nim.nvox) * nim.nbyper;
-    const std::string which = dataFile == path ? "" : "its image file " + dataFile + " ";
-    if (!gz) {
-        const double have = double(nifti_get_filesize(dataFile.c_str()));
+    NiftiData d;
+    d.file = nim.iname ? std::string(nim.iname) : path;
+    d.gzip = d.file.size() > 3 && d.file.compare(d.file.size() - 3, 3, ".gz") == 0;
+    if (!d.gzip) {
+        const double need = std::max(0.0, double(nim.iname_offset)) + double(nim.nvox) * nim.nbyper;
+        const double have = double(nifti_get_filesize(d.file.c_str()));
+        const std::string which = d.file == path ? "" : "its image file " + d.file + " ";
         if (have < need)
             throw FileError(path, "truncated: " + which + "holds " + std::to_string(size_t(std::max(0.0, have))) +
                                       " bytes, the header needs " + std::to_string(size_t(need)));
-    } else {
-        // niftiio does not notice a gzip stream that ends early: count the bytes it really holds
-        // (up to what the header needs, so a gzip bomb costs no more than the volume itself).
-        // a 64 KiB scratch buffer, left uninitialized: gzread fills it (zeroing 1 MiB per file
-        // was a third of the fuzzer's time per input); allocated before the file is opened
-        constexpr unsigned kChunk = 1u << 16;
-        const std::unique_ptr<char[]> buf(new char[kChunk]);
-        gzFile f = gzopen(dataFile.c_str(), "rb");
-        if (!f) throw FileError(path, "cannot open " + which);
-        double total = 0;
-        int n = 0;
-        while (total < need && (n = gzread(f, buf.get(), kChunk)) > 0) total += n;
-        int zerr = Z_OK;
-        gzerror(f, &zerr);
-        gzclose(f);
-        if (n < 0 || (zerr != Z_OK && zerr != Z_STREAM_END) || total < need)
-            throw FileError(path, "truncated or corrupt gzip data: " + which + std::to_string(size_t(total)) +
-                                      " bytes decompressed, the header needs " + std::to_string(size_t(need)));
     }
-}
-
-/// The loaded voxels as floats, value = raw * scl_slope + scl_inter (unscaled when the slope is
-/// zero or not finite; no intercept when it is not finite).
-std::vector<float> niftiValues(const nifti_image& nim, RawType type, const std::array<int, 3>& dims)
-{
-    double slope = nim.scl_slope, inter = nim.scl_inter;
-    if (!(std::isfinite(slope) && slope != 0.0)) { slope = 1.0; inter = 0.0; }
-    if (!std::isfinite(inter)) inter = 0.0;
-    const size_t n = size_t(dims[0]) * dims[1] * dims[2];
-    std::vector<float> values(n);
-    convertVoxels(type, nim.data, n, values.data(), slope, inter);
-    return values;
+    d.slope = nim.scl_slope;
+    d.inter = nim.scl_inter;
+    if (!(std::isfinite(d.slope) && d.slope != 0.0)) { d.slope = 1.0; d.inter = 0.0; }
+    if (!std::isfinite(d.inter)) d.inter = 0.0;
+    return d;
 }
 
 /// The index-to-world matrix `m`, and v's frame, frameSource and up. World = NIfTI's scanner
@@ -235,15 +223,17 @@ Volume readNifti(const std::string& path)
     const auto type = niftiType(nim->datatype);
     if (!type)
         throw FileError(path, std::string("unsupported NIfTI voxel type ") + nifti_datatype_string(nim->datatype));
-    checkNiftiDataSize(path, *nim);
-    if (nifti_image_load(nim.get()) != 0 || !nim->data)
-        throw FileError(path, "truncated or unreadable voxel data");
-    const std::vector<float> values = niftiValues(*nim, *type, dims);
+    const NiftiData data = niftiData(path, *nim);
     double m[3][4] = {{0}};
     Volume v;
     niftiWorld(path, *nim, m, v);
+    FileSlices slices(data.file, data.gzip, uint64_t(std::max(0, nim->iname_offset)), dims, *type,
+                      nim->byteorder != nifti_short_order(), data.slope, data.inter);
     nim.reset();
-    setDenseVolume(v, values, dims, m, path, "nifti");
+    v.density = gridFromSlices(slices, dims, affineTransform(m, path, "the " + v.frameSource), path);
+    v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
+    v.source = path;
+    v.format = "nifti";
     return v;
 }
 
@@ -377,7 +367,7 @@ Volume readNrrd(const std::string& path)
 Volume readRaw(const std::string& path, const ImportOptions& options)
 {
     const auto dims = *options.dims;
-    checkDims(path, dims, rawTypeSize(options.type.value_or(ImportOptions::kRawType)));
+    checkDims(path, dims, rawTypeSize(options.type.value_or(ImportOptions::kRawType)), true);
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
     in.seekg(0, std::ios::end);
@@ -394,19 +384,11 @@ Volume readRaw(const std::string& path, const ImportOptions& options)
            << dims[0] << "x" << dims[1] << "x" << dims[2] << " x " << esize << " byte(s) needs " << need;
         throw FileError(path, os.str());
     }
-    std::vector<char> bytes(n * esize);
-    in.seekg(std::streamoff(offset));
-    in.read(bytes.data(), std::streamsize(bytes.size()));
-    if (!in) throw FileError(path, "read failed (truncated?)");
+    in.close();
     const bool hostBig = [] { const uint16_t x = 1; return *reinterpret_cast<const uint8_t*>(&x) == 0; }();
-    if (esize > 1 && bigEndian != hostBig)
-        for (size_t i = 0; i < n; ++i) std::reverse(bytes.begin() + i * esize, bytes.begin() + (i + 1) * esize);
-    std::vector<float> values(n);
-    convertVoxels(type, bytes.data(), n, values.data(), 1.0, 0.0);
-    bytes.clear();
-    bytes.shrink_to_fit();
+    FileSlices slices(path, false, offset, dims, type, bigEndian != hostBig);
     Volume v;
-    v.density = gridFromDense(values.data(), dims, options.spacing, path);
+    v.density = gridFromSlices(slices, dims, spacingTransform(options.spacing[0], options.spacing[1], options.spacing[2], path), path);
     v.dataBox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));
     v.source = path;
     v.format = "raw";
