@@ -16,11 +16,12 @@ include(cmake/Dependencies.cmake)
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 
 # The renderer's normal pack holds half floats; F16C converts 4 of them in one instruction. The
-# build uses it when the building machine has it (the binary then needs such a CPU: every x86-64
-# since 2013); EXSHADE_F16C=OFF builds the portable integer conversion instead. Either way the
-# results are the same bits, and no fused multiply-add is turned on (-mf16c implies AVX, not FMA).
+# build uses it when the building machine has it, and the binary then needs a CPU with AVX and
+# F16C (most x86-64 since 2012, not every Pentium, Celeron or Atom): build with
+# -DEXSHADE_F16C=OFF for other machines, which gives the portable integer conversion. Either way
+# the results are the same bits, and no fused multiply-add is turned on (-mf16c implies AVX, not FMA).
 include(CheckCXXSourceRuns)
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+if(NOT DEFINED EXSHADE_F16C AND NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"f16c\") ? 0 : 1; }" EXSHADE_HOST_HAS_F16C)
 endif()
 option(EXSHADE_F16C "Use F16C instructions for the normal pack's half floats (default: when this machine has them)"

@@ -181,13 +181,12 @@ TEST(Slices, ARawFileAndItsNiftiGiveTheWholeVolumesGrid)
     const std::array<int, 3> dims{17, 9, 19};
     std::vector<uint16_t> raw(size_t(dims[0]) * dims[1] * dims[2]);
     for (size_t i = 0; i < raw.size(); ++i) raw[i] = uint16_t(i % 5 == 0 ? 0 : (i * 7919) % 4001);
-    raw[0] = 0x1f8b;
-    writeRaw(dir + "/a.raw", raw, true, 11);
+    raw[0] = 0x1f8b; // big-endian: the file's first two bytes are 1f 8b
+    writeRaw(dir + "/a.raw", raw, true);
     io::ImportOptions o;
     o.dims = dims;
     o.type = io::RawType::U16;
     o.bigEndian = true;
-    o.offset = 11;
     const auto v = io::readRaw(dir + "/a.raw", o);
     std::vector<float> f(raw.begin(), raw.end());
     const auto whole = io::gridFromDense(f.data(), dims, {1, 1, 1}, "mem");
@@ -200,6 +199,48 @@ TEST(Slices, ARawFileAndItsNiftiGiveTheWholeVolumesGrid)
     EXPECT_EQ(n.density->activeVoxelCount(), whole->activeVoxelCount());
     const auto c = n.density->getConstAccessor();
     for (auto it = whole->tree().cbeginValueOn(); it; ++it) ASSERT_EQ(c.getValue(it.getCoord()), *it) << it.getCoord();
+}
+
+TEST(Nifti, APairsScaledValuesAndANegativeOffsetAreRead)
+{
+    // a .hdr/.img pair with scl_slope 2 and scl_inter -5; then the same image behind junk with
+    // vox_offset -1 (ANALYZE's "the voxels are the file's last bytes")
+    const std::string dir = tst::tempDir("niftipair");
+    const std::array<int, 3> dims{7, 6, 11};
+    std::vector<float> vals(size_t(dims[0]) * dims[1] * dims[2]);
+    for (size_t i = 0; i < vals.size(); ++i) vals[i] = float(i % 9 == 0 ? 0 : int(i % 23));
+    auto g = io::gridFromDense(vals.data(), dims, {1, 1, 1}, "mem");
+    io::writeDense(dir + "/a.nii", *g, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1)), "nii");
+    {
+        nifti_image* nim = nifti_image_read((dir + "/a.nii").c_str(), 1);
+        ASSERT_TRUE(nim);
+        nim->scl_slope = 2.0f;
+        nim->scl_inter = -5.0f;
+        nim->nifti_type = NIFTI_FTYPE_NIFTI1_2;
+        ASSERT_EQ(nifti_set_filenames(nim, (dir + "/pair").c_str(), 0, 0), 0);
+        nifti_image_write(nim);
+        nifti_image_free(nim);
+    }
+    std::vector<float> scaled(vals.size());
+    for (size_t i = 0; i < vals.size(); ++i) scaled[i] = float(double(vals[i]) * 2.0 - 5.0);
+    const auto want = io::gridFromDense(scaled.data(), dims, {1, 1, 1}, "mem");
+    auto expectSame = [&](const std::string& file) {
+        const auto v = io::readNifti(file);
+        EXPECT_EQ(v.density->background(), -5.0f) << file;
+        EXPECT_EQ(v.density->activeVoxelCount(), want->activeVoxelCount()) << file;
+        const auto a = v.density->getConstAccessor();
+        for (auto it = want->tree().cbeginValueOn(); it; ++it) ASSERT_EQ(a.getValue(it.getCoord()), *it) << file << " " << it.getCoord();
+    };
+    expectSame(dir + "/pair.hdr");
+    // junk before the voxels, and vox_offset (bytes 108..111 of the header) -1
+    ASSERT_EQ(tst::run("cd " + dir + " && (head -c 100 /dev/urandom; cat pair.img) > img.tmp && mv img.tmp pair.img"), 0);
+    {
+        std::fstream h(dir + "/pair.hdr", std::ios::in | std::ios::out | std::ios::binary);
+        const float minusOne = -1.0f;
+        h.seekp(108);
+        h.write(reinterpret_cast<const char*>(&minusOne), 4);
+    }
+    expectSame(dir + "/pair.hdr");
 }
 
 TEST(Nifti, TruncatedFileIsRejected)

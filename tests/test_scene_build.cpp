@@ -180,8 +180,7 @@ void expectEveryLevelCount(render::PackedTrilinear& packed, std::vector<render::
 TEST(NormalPack, ItsTrilinearSampleOfAnyLevelCountIsEachLevelsOwn)
 {
     // 8 levels on one set of voxels (so the pack holds every value the trees do), sampled at
-    // random points, the voxels of the pack's last records included (its 4-float loads run up
-    // to 3 floats past a record: ASan holds them inside the array)
+    // random points, the voxels of the pack's last records included
     std::vector<Vec3SGrid::Ptr> levels;
     std::mt19937 rng(31);
     std::uniform_real_distribution<float> pos(-21.0f, 21.0f);
@@ -202,6 +201,28 @@ TEST(NormalPack, ItsTrilinearSampleOfAnyLevelCountIsEachLevelsOwn)
     for (float d : {0.0f, 0.3f, 0.7f}) points.emplace_back(19.0f + d, 19.0f + d, 19.0f + d); // the far corner
     render::PackedTrilinear packed(pack);
     expectEveryLevelCount(packed, trees, points, std::make_integer_sequence<int, 8>());
+    // packs of 1, 3 and 5 levels, whose last 4-half load runs past a record (into the next, or
+    // past the zero record into the padding: ASan holds it inside the array)
+    for (int count : {1, 3, 5}) {
+        const auto small = render::buildNormalPack(*levels[0], levels, count);
+        render::PackedTrilinear p(small);
+        std::vector<render::Trilinear<Vec3SGrid>> first(trees.begin(), trees.begin() + count);
+        const double worst = count == 1 ? worstPackedAgainstTrees<1>(p, first, points)
+                             : count == 3 ? worstPackedAgainstTrees<3>(p, first, points)
+                                          : worstPackedAgainstTrees<5>(p, first, points);
+        EXPECT_LT(worst, 1e-6) << count << " levels";
+    }
+}
+
+TEST(NormalPack, AComponentIsTheNearestHalfTiesToEven)
+{
+    EXPECT_EQ(render::halfBits(1.0f), 0x3c00);
+    EXPECT_EQ(render::halfBits(1.0f + std::ldexp(1.0f, -11)), 0x3c00);     // a tie: to the even 1
+    EXPECT_EQ(render::halfBits(1.0f + 3 * std::ldexp(1.0f, -11)), 0x3c02); // a tie: to the even 1 + 2^-9
+    EXPECT_EQ(render::halfBits(1.0f + 1.5f * std::ldexp(1.0f, -11)), 0x3c01); // nearer 1 + 2^-10
+    EXPECT_EQ(render::halfBits(-0.5f), 0xb800);
+    EXPECT_EQ(render::halfBits(-0.0f), 0x8000);
+    EXPECT_EQ(render::halfBits(std::ldexp(1.0f, -24)), 0x0001); // the smallest subnormal
 }
 
 TEST(NormalPack, ALongVectorKeepsItsDirectionAndANonFiniteOneIsRefused)

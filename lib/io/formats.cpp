@@ -161,6 +161,7 @@ std::array<int, 3> niftiShape(const std::string& path, const nifti_image& nim)
 struct NiftiData {
     std::string file;
     bool gzip = false;
+    uint64_t offset = 0; ///< of the first voxel in `file`
     double slope = 1.0, inter = 0.0;
 };
 NiftiData niftiData(const std::string& path, const nifti_image& nim)
@@ -168,13 +169,20 @@ NiftiData niftiData(const std::string& path, const nifti_image& nim)
     NiftiData d;
     d.file = nim.iname ? std::string(nim.iname) : path;
     d.gzip = d.file.size() > 3 && d.file.compare(d.file.size() - 3, 3, ".gz") == 0;
+    const std::string which = d.file == path ? "" : "its image file " + d.file + " ";
+    const double bytes = double(nim.nvox) * nim.nbyper;
+    if (nim.iname_offset < 0 && d.gzip) // ANALYZE's "the data ends the file" cannot be found in a stream
+        throw FileError(path, "a negative vox_offset in a compressed file");
     if (!d.gzip) {
-        const double need = std::max(0.0, double(nim.iname_offset)) + double(nim.nvox) * nim.nbyper;
         const double have = double(nifti_get_filesize(d.file.c_str()));
-        const std::string which = d.file == path ? "" : "its image file " + d.file + " ";
+        const double need = (nim.iname_offset < 0 ? 0.0 : double(nim.iname_offset)) + bytes;
         if (have < need)
             throw FileError(path, "truncated: " + which + "holds " + std::to_string(size_t(std::max(0.0, have))) +
                                       " bytes, the header needs " + std::to_string(size_t(need)));
+        // a negative offset: the voxels are the file's last bytes (niftiio's reading of it)
+        d.offset = nim.iname_offset < 0 ? uint64_t(have - bytes) : uint64_t(nim.iname_offset);
+    } else {
+        d.offset = uint64_t(nim.iname_offset);
     }
     d.slope = nim.scl_slope;
     d.inter = nim.scl_inter;
@@ -227,7 +235,7 @@ Volume readNifti(const std::string& path)
     double m[3][4] = {{0}};
     Volume v;
     niftiWorld(path, *nim, m, v);
-    FileSlices slices(data.file, data.gzip, uint64_t(std::max(0, nim->iname_offset)), dims, *type,
+    FileSlices slices(data.file, data.gzip, data.offset, dims, *type,
                       nim->byteorder != nifti_short_order(), data.slope, data.inter);
     nim.reset();
     v.density = gridFromSlices(slices, dims, affineTransform(m, path, "the " + v.frameSource), path);

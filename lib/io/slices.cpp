@@ -18,26 +18,20 @@ FileSlices::FileSlices(const std::string& path, bool gzip, uint64_t offset, cons
       mInter(inter)
 {
     if (gzip) {
-        mGz = gzopen(path.c_str(), "rb");
-        if (mGz) gzbuffer(mGz, 1u << 17);
+        mGz.reset(gzopen(path.c_str(), "rb"));
+        if (mGz) gzbuffer(mGz.get(), 1u << 17);
     } else {
-        mFile = std::fopen(path.c_str(), "rb");
+        mFile.reset(std::fopen(path.c_str(), "rb"));
     }
     if (!mGz && !mFile) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
     rewind();
 }
 
-FileSlices::~FileSlices()
-{
-    if (mGz) gzclose(mGz);
-    if (mFile) std::fclose(mFile);
-}
-
 void FileSlices::rewind()
 {
     if (mOffset > uint64_t(std::numeric_limits<long>::max())) throw FileError(mPath, "data offset out of range");
-    const bool ok = mGz ? gzrewind(mGz) == 0 && gzseek(mGz, z_off_t(mOffset), SEEK_SET) == z_off_t(mOffset)
-                        : std::fseek(mFile, long(mOffset), SEEK_SET) == 0;
+    const bool ok = mGz ? gzrewind(mGz.get()) == 0 && gzseek(mGz.get(), z_off_t(mOffset), SEEK_SET) == z_off_t(mOffset)
+                        : std::fseek(mFile.get(), long(mOffset), SEEK_SET) == 0;
     if (!ok) throw FileError(mPath, "cannot seek to the voxel data (byte " + std::to_string(mOffset) + ")");
 }
 
@@ -48,15 +42,15 @@ void FileSlices::readBytes(char* to, size_t n)
         const unsigned chunk = unsigned(std::min<size_t>(n - got, size_t(1) << 30));
         long r = 0;
         if (mGz) {
-            r = gzread(mGz, to + got, chunk);
+            r = gzread(mGz.get(), to + got, chunk);
             if (r < 0) {
                 int zerr = Z_OK;
-                const char* msg = gzerror(mGz, &zerr);
+                const char* msg = gzerror(mGz.get(), &zerr);
                 throw FileError(mPath, std::string("truncated or corrupt gzip data: ") + (msg ? msg : "unknown error"));
             }
         } else {
-            r = long(std::fread(to + got, 1, chunk, mFile));
-            if (r == 0 && std::ferror(mFile)) throw FileError(mPath, std::string("read failed: ") + std::strerror(errno));
+            r = long(std::fread(to + got, 1, chunk, mFile.get()));
+            if (r == 0 && std::ferror(mFile.get())) throw FileError(mPath, std::string("read failed: ") + std::strerror(errno));
         }
         if (r == 0) {
             std::ostringstream os;

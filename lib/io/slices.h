@@ -4,7 +4,9 @@
 // grid's background) and the NaN/Inf check, then to fill the grid; so an import's memory is the
 // grid and one slab. The grid is gridFromDense's of the same values: the same value and the same
 // active state at every voxel (voxels equal to the minimum are inactive). Throws FileError naming
-// the file for a short or corrupt read and for NaN or Inf voxels, before any grid exists.
+// the file for a short or corrupt read and for NaN or Inf voxels, before any grid exists, and
+// for a second pass that holds NaN, Inf or values outside the first pass's range (a file
+// changed while it was read).
 #pragma once
 #include "io/volume.h"
 #include <openvdb/openvdb.h>
@@ -12,6 +14,8 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -36,7 +40,6 @@ class FileSlices final : public SliceSource {
 public:
     FileSlices(const std::string& path, bool gzip, uint64_t offset, const std::array<int, 3>& dims, RawType type,
                bool swapBytes, double slope = 1.0, double inter = 0.0);
-    ~FileSlices() override;
     FileSlices(const FileSlices&) = delete;
     FileSlices& operator=(const FileSlices&) = delete;
     void rewind() override;
@@ -44,9 +47,11 @@ public:
 
 private:
     void readBytes(char* to, size_t n);
+    struct CloseGz { void operator()(gzFile f) const { gzclose(f); } };
+    struct CloseFile { void operator()(std::FILE* f) const { std::fclose(f); } };
     std::string mPath;
-    gzFile mGz = nullptr;
-    std::FILE* mFile = nullptr;
+    std::unique_ptr<std::remove_pointer_t<gzFile>, CloseGz> mGz;
+    std::unique_ptr<std::FILE, CloseFile> mFile;
     uint64_t mOffset;
     std::array<int, 3> mDims;
     RawType mType;

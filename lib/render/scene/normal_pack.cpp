@@ -74,8 +74,10 @@ NormalPack buildNormalPack(const Vec3SGrid& topology, const std::vector<Vec3SGri
                     bad = true;
                     n = Vec3s(0.0f);
                 }
-                const float len2 = n.lengthSqr();
-                if (len2 > 1.01f) n /= std::sqrt(len2); // a hand-made stack's long vector: its direction (a unit one's rounding stays)
+                // a hand-made stack's long vector keeps its direction (in double: no overflow); a
+                // unit normal's rounding is left as it is
+                const double len2 = double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2];
+                if (len2 > 1.01) n = Vec3s(Vec3d(n) / std::sqrt(len2));
                 for (int a = 0; a < 3; ++a) r[3 * l + a] = halfBits(n[a]);
             }
             it.setValue(next++);

@@ -6,8 +6,8 @@
 // toon pack their one level the same way (firstLevel says which). A record holds each component
 // as a half float (6 bytes a level instead of 12), rounded to nearest: a stack's normal levels are
 // half on disk, so their values are held exactly (a coarse level's interpolated values and a
-// --full-resolution stack's floats err by at most 2^-12 a component); a vector longer than 1 (a
-// hand-made stack's) is shortened to unit length, and a non-finite one is refused. A voxel that a later level does
+// --full-resolution stack's floats by at most 2^-11 of a component); a vector longer than about
+// 1.005 (a hand-made stack's) is shortened to unit length, and a non-finite one is refused. A voxel that a later level does
 // not hold reads that level's value there (its background outside its tree); a voxel outside the
 // first level's active set has no record and reads as zero, which is what prep's stacks store
 // there (a hand-made stack whose first level holds other inactive values is shaded as if they
