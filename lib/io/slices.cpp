@@ -72,20 +72,14 @@ void FileSlices::read(int slices, float* out)
     convertVoxels(mType, mBytes.data(), n, out, mSlope, mInter);
 }
 
-namespace {
-struct MinMax {
-    float lo = INFINITY, hi = -INFINITY;
-    size_t bad = 0;
-};
-
-MinMax minMax(const float* v, size_t n, MinMax m)
+ValueRange valueRange(const float* v, size_t n, ValueRange from)
 {
     return tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, n, 1 << 16), m,
-        [&](const tbb::blocked_range<size_t>& r, MinMax a) {
+        tbb::blocked_range<size_t>(0, n, 1 << 16), from,
+        [&](const tbb::blocked_range<size_t>& r, ValueRange a) {
             for (size_t i = r.begin(); i != r.end(); ++i) {
                 if (!std::isfinite(v[i])) {
-                    ++a.bad;
+                    ++a.nonFinite;
                     continue;
                 }
                 a.lo = std::min(a.lo, v[i]);
@@ -93,14 +87,13 @@ MinMax minMax(const float* v, size_t n, MinMax m)
             }
             return a;
         },
-        [](MinMax a, const MinMax& b) {
+        [](ValueRange a, const ValueRange& b) {
             a.lo = std::min(a.lo, b.lo);
             a.hi = std::max(a.hi, b.hi);
-            a.bad += b.bad;
+            a.nonFinite += b.nonFinite;
             return a;
         });
 }
-} // namespace
 
 openvdb::FloatGrid::Ptr gridFromSlices(SliceSource& slices, const std::array<int, 3>& dims,
                                        openvdb::math::Transform::Ptr transform, const std::string& source)
@@ -108,16 +101,16 @@ openvdb::FloatGrid::Ptr gridFromSlices(SliceSource& slices, const std::array<int
     const size_t slice = size_t(dims[0]) * size_t(dims[1]);
     std::vector<float> slab(slice * size_t(std::min(kSlab, dims[2])));
     // 1. the minimum (the background) and the check for NaN and Inf
-    MinMax mm;
+    ValueRange mm;
     slices.rewind();
     for (int z = 0; z < dims[2]; z += kSlab) {
         const int n = std::min(kSlab, dims[2] - z);
         slices.read(n, slab.data());
-        mm = minMax(slab.data(), slice * size_t(n), mm);
+        mm = valueRange(slab.data(), slice * size_t(n), mm);
     }
-    if (mm.bad) {
+    if (mm.nonFinite) {
         std::ostringstream os;
-        os << mm.bad << " voxel(s) are NaN or Inf; exshade needs finite values";
+        os << mm.nonFinite << " voxel(s) are NaN or Inf; exshade needs finite values";
         throw FileError(source, os.str());
     }
     // 2. the grid, a slab at a time (each slab's leaves are its own)
@@ -126,8 +119,8 @@ openvdb::FloatGrid::Ptr gridFromSlices(SliceSource& slices, const std::array<int
     for (int z = 0; z < dims[2]; z += kSlab) {
         const int n = std::min(kSlab, dims[2] - z);
         slices.read(n, slab.data());
-        const MinMax again = minMax(slab.data(), slice * size_t(n), MinMax());
-        if (again.bad || again.lo < mm.lo || again.hi > mm.hi) throw FileError(source, "changed while it was read");
+        const ValueRange again = valueRange(slab.data(), slice * size_t(n));
+        if (again.nonFinite || again.lo < mm.lo || again.hi > mm.hi) throw FileError(source, "changed while it was read");
         const openvdb::CoordBBox box(openvdb::Coord(0, 0, z), openvdb::Coord(dims[0] - 1, dims[1] - 1, z + n - 1));
         openvdb::tools::Dense<const float, openvdb::tools::LayoutXYZ> dense(box, slab.data());
         openvdb::tools::copyFromDense(dense, *grid, /*tolerance=*/0.0f);

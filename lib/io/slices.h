@@ -12,6 +12,7 @@
 #include <openvdb/openvdb.h>
 #include <zlib.h>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -59,6 +60,13 @@ private:
     double mSlope, mInter;
     std::vector<char> mBytes;
 };
+
+/// The range of the finite values among n, and how many are NaN or Inf, added to `from`.
+struct ValueRange {
+    float lo = INFINITY, hi = -INFINITY;
+    size_t nonFinite = 0;
+};
+ValueRange valueRange(const float* v, size_t n, ValueRange from = {});
 
 constexpr int kSlab = 8; ///< slices a slab: a leaf node's depth, so no leaf spans two slabs
 

@@ -1,11 +1,11 @@
 #include "io/volume.h"
 #include "common/error.h"
 #include "common/names.h"
+#include "io/slices.h"
 #include "io/vdb_file.h"
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tree/LeafManager.h>
-#include <tbb/parallel_reduce.h>
 #include <tbb/blocked_range.h>
 #include <algorithm>
 #include <cmath>
@@ -61,24 +61,10 @@ openvdb::FloatGrid::Ptr gridFromDense(const float* values, const std::array<int,
                                       openvdb::math::Transform::Ptr transform, const std::string& source)
 {
     const size_t n = size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]);
-    struct MinMax { float lo = INFINITY, hi = -INFINITY; size_t bad = 0; };
-    const MinMax mm = tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, n, 1 << 16), MinMax{},
-        [&](const tbb::blocked_range<size_t>& r, MinMax m) {
-            for (size_t i = r.begin(); i != r.end(); ++i) {
-                const float v = values[i];
-                if (!std::isfinite(v)) { ++m.bad; continue; }
-                m.lo = std::min(m.lo, v);
-                m.hi = std::max(m.hi, v);
-            }
-            return m;
-        },
-        [](MinMax a, const MinMax& b) {
-            a.lo = std::min(a.lo, b.lo); a.hi = std::max(a.hi, b.hi); a.bad += b.bad; return a;
-        });
-    if (mm.bad) {
+    const ValueRange mm = valueRange(values, n);
+    if (mm.nonFinite) {
         std::ostringstream os;
-        os << mm.bad << " voxel(s) are NaN or Inf; exshade needs finite values";
+        os << mm.nonFinite << " voxel(s) are NaN or Inf; exshade needs finite values";
         throw FileError(source, os.str());
     }
     const openvdb::CoordBBox box(openvdb::Coord(0), openvdb::Coord(dims[0] - 1, dims[1] - 1, dims[2] - 1));

@@ -20,8 +20,6 @@
 #include <openvdb/openvdb.h>
 #include <cstddef>
 #include <cstdint>
-#include <algorithm>
-#include <cmath>
 #include <cstring>
 #if defined(__F16C__)
 #include <immintrin.h>
@@ -90,7 +88,7 @@ void attachBricks(NormalPack& pack, const DensityBricks& bricks);
 
 /// Trilinear reconstruction of the first L levels of a NormalPack at index-space p (L a
 /// compile-time count, so the loops unroll; L <= pack.levels). out[i] receives level i (not
-/// normalized): the trilinear blend of the decoded codes; corners without a record contribute zero. `brick` (with its leaf's `origin`)
+/// normalized): the trilinear blend of the widened halves; corners without a record contribute zero. `brick` (with its leaf's `origin`)
 /// names the DensityBricks brick whose leaf the sample's cell is likely in, or -1.
 class PackedTrilinear {
     using F4 = lanes::F4;
