@@ -314,6 +314,42 @@ TEST(Exr, AnIndependentReaderSeesTheSamePixelsAndPreview)
     }
 }
 
+TEST(Png, AnEncoderReusedAcrossFramesWritesWhatAFreshOneWrites)
+{
+    // ImageEncoder keeps its planes and bytes from frame to frame: a smaller frame after a larger
+    // one, or one without a layer after one with it, must not carry anything over
+    const auto frame = [](int w, int h, float shift, bool depth) {
+        image::Image img;
+        img.width = w;
+        img.height = h;
+        img.rgba.resize(size_t(w) * h * 4);
+        for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = float((i * 37 + size_t(shift * 100)) % 101) / 100.0f;
+        if (depth) img.depth.assign(size_t(w) * h, 3.5f + shift);
+        return img;
+    };
+    image::ImageEncoder reused;
+    image::ExrOptions withDepth;
+    withDepth.depth = true;
+    withDepth.attributes["k"] = "v";
+    const image::Image big = frame(64, 48, 0.0f, true), small = frame(20, 30, 0.3f, false);
+    EXPECT_EQ(reused.exr(big, withDepth, "a.exr"), image::encodeExr(big, withDepth, "a.exr"));
+    EXPECT_EQ(reused.png(big, {0.2f, 0.3f, 0.4f}, "a.png"), image::encodePng(big, {0.2f, 0.3f, 0.4f}, "a.png"));
+    EXPECT_EQ(reused.exr(small, {}, "b.exr"), image::encodeExr(small, {}, "b.exr"));
+    EXPECT_EQ(reused.png(small, {1, 1, 1}, "b.png"), image::encodePng(small, {1, 1, 1}, "b.png"));
+}
+
+TEST(Png, AnImageLibpngRefusesIsOneErrorNamingTheFile)
+{
+    image::Image empty; // 0 x 0: libpng's own check refuses it, through its error jump
+    try {
+        image::encodePng(empty, {0, 0, 0}, "/some/where/p.png");
+        FAIL() << "a 0x0 PNG was encoded";
+    } catch (const FileError& e) {
+        EXPECT_NE(std::string(e.what()).find("/some/where/p.png"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("cannot write PNG"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Png, TheEightBitCodeIsTheRoundedSrgbOfTheValue)
 {
     // linearToSrgb8 finds a code among its thresholds instead of computing a pow: it must give

@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <type_traits>
 #include <fstream>
 
 namespace exshade::image {
@@ -52,46 +53,64 @@ void writeBytes(const std::string& path, const std::string& bytes, const char* w
     });
 }
 
-/// An 8-bit RGB PNG in memory. `context` names the target in an error.
-std::string encodePngRgb8(int width, int height, const std::vector<uint8_t>& px, const std::string& context)
+/// Where libpng's error message goes before it jumps back to encodePngRgb8.
+struct PngSink {
+    std::string* out;
+    char message[200];
+};
+
+/// An 8-bit RGB PNG in memory, into `out` (its capacity kept). `context` names the target in an
+/// error. Unfiltered rows at zlib level 1: the previews are written every frame (a viewer, a
+/// turntable), and level 1 deflates a Colin27 frame in 0.6x the time of libpng's fast setting
+/// (unfiltered, level 3) for a file 4% larger.
+void encodePngRgb8(int width, int height, const uint8_t* px, std::string& out, const std::string& context)
 {
-    png_image im;
-    std::memset(&im, 0, sizeof im);
-    im.version = PNG_IMAGE_VERSION;
-    im.width = png_uint_32(width);
-    im.height = png_uint_32(height);
-    im.format = PNG_FORMAT_RGB;
-    im.flags = PNG_IMAGE_FLAG_FAST; // zlib for speed: the previews are written every frame (a viewer, a turntable)
-    const auto fail = [&]() {
-        const std::string e = im.message[0] ? im.message : "libpng failed";
-        png_image_free(&im);
-        throw FileError(context, "cannot write PNG: " + e);
+    out.clear();
+    PngSink sink{&out, {0}};
+    const auto onError = [](png_structp png, png_const_charp message) {
+        auto* s = static_cast<PngSink*>(png_get_error_ptr(png));
+        std::snprintf(s->message, sizeof s->message, "%s", message ? message : "libpng failed");
+        png_longjmp(png, 1);
     };
-    // one compression into a buffer of the bound libpng gives (asking for the size first would
-    // compress twice)
-    png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(im);
-    std::string out(size, '\0');
-    if (!png_image_write_to_memory(&im, out.data(), &size, 0, px.data(), 0, nullptr)) fail();
-    out.resize(size);
-    return out;
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, onError, [](png_structp, png_const_charp) {});
+    if (!png) throw FileError(context, "cannot write PNG: libpng could not start");
+    png_infop info = png_create_info_struct(png);
+    // (nothing between here and the jumps needs a destructor; png and info are not changed after)
+    if (!info || setjmp(png_jmpbuf(png))) {
+        png_destroy_write_struct(&png, &info);
+        throw FileError(context, std::string("cannot write PNG: ") + (sink.message[0] ? sink.message : "libpng failed"));
+    }
+    png_set_write_fn(
+        png, &sink, [](png_structp p, png_bytep data, size_t n) { static_cast<PngSink*>(png_get_io_ptr(p))->out->append(reinterpret_cast<const char*>(data), n); },
+        [](png_structp) {});
+    png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+    png_set_compression_level(png, 1);
+    png_write_info(png, info);
+    for (int y = 0; y < height; ++y) png_write_row(png, px + size_t(y) * size_t(width) * 3);
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
 }
 
-/// An OpenEXR output stream into memory.
+/// An OpenEXR output stream into a string it borrows (cleared first, its capacity kept).
 class MemoryStream : public Imf::OStream {
 public:
-    MemoryStream() : Imf::OStream("memory") {}
+    explicit MemoryStream(std::string& data) : Imf::OStream("memory"), mData(data) { mData.clear(); }
     void write(const char c[], int n) override
     {
-        if (mPos + size_t(n) > mData.size()) mData.resize(mPos + size_t(n));
-        std::memcpy(&mData[mPos], c, size_t(n));
+        if (mPos == mData.size()) mData.append(c, size_t(n));
+        else {
+            if (mPos + size_t(n) > mData.size()) mData.resize(mPos + size_t(n));
+            std::memcpy(&mData[mPos], c, size_t(n));
+        }
         mPos += size_t(n);
     }
     uint64_t tellp() override { return mPos; }
     void seekp(uint64_t pos) override { mPos = size_t(pos); }
-    std::string take() { return std::move(mData); }
 
 private:
-    std::string mData;
+    std::string& mData;
     size_t mPos = 0;
 };
 
@@ -113,24 +132,32 @@ std::vector<std::string> exrChannelNames(const Image& img, const ExrOptions& o)
     return names;
 }
 
-/// One plane per channel, in exrChannelNames' order: OpenEXR reads each through its own slice.
-std::vector<float> channelPlanes(const Image& img, const ExrOptions& o, int nc)
+/// One plane per channel, in exrChannelNames' order, into `planes` (OpenEXR reads each through
+/// its own slice): T is float, or uint16_t for half bits.
+template <typename T>
+void channelPlanes(const Image& img, const ExrOptions& o, int nc, std::vector<T>& planes)
 {
     const size_t n = size_t(img.width) * img.height;
-    std::vector<float> planes(n * nc);
-    for (size_t i = 0; i < n; ++i) {
-        int c = 0;
-        auto put = [&](float v) { planes[size_t(c++) * n + i] = v; };
-        for (int k = 0; k < 4; ++k) put(img.rgba[i * 4 + k]);
-        if (o.depth) put(img.depth[i]);
-        if (o.normal) for (int k = 0; k < 3; ++k) put(img.normal[i * 3 + k]);
-        if (img.termCount > 0) {
-            for (int k = 0; k < 3; ++k) put(img.albedo[i * 3 + k]);
-            for (int j = 0; j < img.termCount; ++j)
-                for (int k = 0; k < 3; ++k) put(img.terms[size_t(j) * n * 3 + i * 3 + k]);
+    planes.resize(n * size_t(nc));
+    T* plane = planes.data();
+    // channel by channel, each a strided run of one of the image's buffers (a loop the compiler
+    // vectorizes, the conversion to half included)
+    const auto copy = [&](const float* src, size_t stride) {
+        for (size_t i = 0; i < n; ++i) {
+            if constexpr (std::is_same_v<T, float>) plane[i] = src[i * stride];
+            else plane[i] = half(src[i * stride]).bits();
         }
+        plane += n;
+    };
+    for (int k = 0; k < 4; ++k) copy(img.rgba.data() + k, 4);
+    if (o.depth) copy(img.depth.data(), 1);
+    if (o.normal) for (int k = 0; k < 3; ++k) copy(img.normal.data() + k, 3);
+    if (img.termCount > 0) {
+        for (int k = 0; k < 3; ++k) copy(img.albedo.data() + k, 3);
+        for (int j = 0; j < img.termCount; ++j)
+            for (int k = 0; k < 3; ++k) copy(img.terms.data() + size_t(j) * n * 3 + k, 3);
     }
-    return planes;
+    (void)nc;
 }
 
 } // namespace
@@ -171,20 +198,26 @@ namespace {
 
 uint32_t bitsOf(float x) { uint32_t b; std::memcpy(&b, &x, sizeof b); return b; }
 
-/// The thresholds, and where to start counting them for x in [2^-13, 1): floats there fall in
-/// buckets of 1/64 of an octave (their exponent and top 6 mantissa bits), and start[b] is the
-/// count of thresholds at or below bucket b's lowest float; one or two more compares finish.
+/// The thresholds (and +inf after them), and where to start counting them for x in [2^-13, 1):
+/// floats there fall in buckets of 1/256 of an octave (their exponent and top 8 mantissa bits),
+/// and start[b] is the count of thresholds at or below bucket b's lowest float. A bucket is at
+/// least 4x narrower than the thresholds' spacing in it (0.0003 apart in sRGB's linear segment,
+/// 0.004 and more from x = 0.25 up), so it holds at most one: one compare finishes.
 struct SrgbTable {
     static constexpr float kLow = 0x1p-13f; ///< below it every code is 0 (t[0] is about 1.5e-4)
-    std::array<float, 255> t = srgbThresholds();
-    std::array<uint8_t, 13 * 64> start{};
+    static constexpr int kShift = 15;        ///< 23 mantissa bits less the 8 a bucket keeps
+    std::array<float, 256> t{};
+    std::array<uint8_t, 13 * 256> start{};
     SrgbTable()
     {
+        const std::array<float, 255> found = srgbThresholds();
+        std::copy(found.begin(), found.end(), t.begin());
+        t[255] = INFINITY;
         for (size_t b = 0; b < start.size(); ++b) {
             float lo;
-            const uint32_t bits = bitsOf(kLow) + uint32_t(b << 17);
+            const uint32_t bits = bitsOf(kLow) + uint32_t(b << kShift);
             std::memcpy(&lo, &bits, sizeof lo);
-            start[b] = uint8_t(std::upper_bound(t.begin(), t.end(), lo) - t.begin());
+            start[b] = uint8_t(std::upper_bound(found.begin(), found.end(), lo) - found.begin());
         }
     }
 };
@@ -197,12 +230,11 @@ uint8_t linearToSrgb8(float x)
     // the code is the count of thresholds at or below x (srgbCode is non-decreasing in x; a NaN is 0)
     if (!(x >= SrgbTable::kLow)) return 0;
     if (x >= 1.0f) return 255;
-    unsigned code = s.start[(bitsOf(x) - bitsOf(SrgbTable::kLow)) >> 17];
-    while (code < 255 && s.t[code] <= x) ++code;
-    return uint8_t(code);
+    const unsigned code = s.start[(bitsOf(x) - bitsOf(SrgbTable::kLow)) >> SrgbTable::kShift];
+    return uint8_t(code + unsigned(s.t[code] <= x));
 }
 
-std::string encodeExr(const Image& img, const ExrOptions& o, const std::string& path)
+const std::string& ImageEncoder::exr(const Image& img, const ExrOptions& o, const std::string& path)
 {
     const std::vector<std::string> names = exrChannelNames(img, o);
     const int nc = int(names.size());
@@ -211,12 +243,8 @@ std::string encodeExr(const Image& img, const ExrOptions& o, const std::string& 
     if (img.rgba.size() != n * 4 || (o.depth && img.depth.size() != n) || (o.normal && img.normal.size() != n * 3) ||
         (img.termCount > 0 && (img.albedo.size() != n * 3 || img.terms.size() != n * 3 * size_t(img.termCount))))
         throw Error("internal: writeExr " + path + ": the image lacks a layer it is asked to write");
-    std::vector<float> planes = channelPlanes(img, o, nc);
-    std::vector<half> halves;
-    if (!o.floatPixels) {
-        halves.resize(planes.size());
-        for (size_t i = 0; i < planes.size(); ++i) halves[i] = half(planes[i]);
-    }
+    if (o.floatPixels) channelPlanes(img, o, nc, mFloats);
+    else channelPlanes(img, o, nc, mHalves);
     matchExrThreadsToTbb();
     try {
         Imf::Header header(img.width, img.height);
@@ -230,47 +258,65 @@ std::string encodeExr(const Image& img, const ExrOptions& o, const std::string& 
         const size_t size = o.floatPixels ? sizeof(float) : sizeof(half);
         for (int c = 0; c < nc; ++c) {
             header.channels().insert(names[size_t(c)], Imf::Channel(type));
-            char* base = o.floatPixels ? reinterpret_cast<char*>(&planes[size_t(c) * n])
-                                       : reinterpret_cast<char*>(&halves[size_t(c) * n]);
+            char* base = o.floatPixels ? reinterpret_cast<char*>(&mFloats[size_t(c) * n])
+                                       : reinterpret_cast<char*>(&mHalves[size_t(c) * n]);
             fb.insert(names[size_t(c)], Imf::Slice(type, base, size, size * size_t(img.width)));
         }
         // into memory, written by the caller: a failure to write the file (a full disk) is
         // seen there, where OpenEXR, which writes the line-offset table in OutputFile's
         // destructor, would ignore it
-        MemoryStream stream;
+        MemoryStream stream(mBytes);
         {
             Imf::OutputFile out(stream, header);
             out.setFrameBuffer(fb);
             out.writePixels(img.height);
         }
-        return stream.take();
+        return mBytes;
     } catch (const std::exception& e) {
         throw FileError(path, std::string("cannot write EXR: ") + e.what());
     }
 }
 
-void writeExr(const std::string& path, const Image& img, const ExrOptions& o)
+const std::string& ImageEncoder::png(const Image& img, const std::array<float, 3>& bg, const std::string& path)
 {
-    writeBytes(path, encodeExr(img, o, path), "EXR");
+    const size_t n = size_t(img.width) * img.height;
+    mRgb8.resize(n * 3);
+    for (size_t i = 0; i < n; ++i) {
+        const float a = img.rgba[i * 4 + 3];
+        for (int c = 0; c < 3; ++c) {
+            const float lin = img.rgba[i * 4 + c] + (1.0f - a) * bg[c]; // premultiplied over
+            mRgb8[i * 3 + c] = linearToSrgb8(lin);
+        }
+    }
+    encodePngRgb8(img.width, img.height, mRgb8.data(), mBytes, path);
+    return mBytes;
+}
+
+void ImageEncoder::writeExr(const std::string& path, const Image& img, const ExrOptions& o)
+{
+    writeBytes(path, exr(img, o, path), "EXR");
+}
+
+void ImageEncoder::writePng(const std::string& path, const Image& img, const std::array<float, 3>& bg)
+{
+    writeBytes(path, png(img, bg, path), "PNG");
+}
+
+std::string encodeExr(const Image& img, const ExrOptions& o, const std::string& path)
+{
+    ImageEncoder e;
+    return e.exr(img, o, path);
 }
 
 std::string encodePng(const Image& img, const std::array<float, 3>& bg, const std::string& path)
 {
-    std::vector<uint8_t> px(size_t(img.width) * img.height * 3);
-    for (size_t i = 0, n = size_t(img.width) * img.height; i < n; ++i) {
-        const float a = img.rgba[i * 4 + 3];
-        for (int c = 0; c < 3; ++c) {
-            const float lin = img.rgba[i * 4 + c] + (1.0f - a) * bg[c]; // premultiplied over
-            px[i * 3 + c] = linearToSrgb8(lin);
-        }
-    }
-    return encodePngRgb8(img.width, img.height, px, path);
+    ImageEncoder e;
+    return e.png(img, bg, path);
 }
 
-void writePng(const std::string& path, const Image& img, const std::array<float, 3>& bg)
-{
-    writeBytes(path, encodePng(img, bg, path), "PNG");
-}
+void writeExr(const std::string& path, const Image& img, const ExrOptions& o) { ImageEncoder().writeExr(path, img, o); }
+
+void writePng(const std::string& path, const Image& img, const std::array<float, 3>& bg) { ImageEncoder().writePng(path, img, bg); }
 
 void writeSlice(const std::string& path, const openvdb::GridBase& grid, int axis, int index)
 {
@@ -326,7 +372,9 @@ void writeSlice(const std::string& path, const openvdb::GridBase& grid, int axis
     } else {
         throw FileError(path, "grid '" + grid.getName() + "' is of type " + grid.valueType() + "; slices draw float and vec3s grids");
     }
-    writeBytes(path, encodePngRgb8(W, H, px, path), "PNG");
+    std::string bytes;
+    encodePngRgb8(W, H, px.data(), bytes, path);
+    writeBytes(path, bytes, "PNG");
 }
 
 ExrContents readExr(const std::string& path)

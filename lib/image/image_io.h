@@ -11,6 +11,7 @@
 #include <array>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace exshade::image {
 
@@ -26,6 +27,24 @@ void writePng(const std::string& path, const Image& img, const std::array<float,
 /// The bytes writeExr and writePng write (`path` names the target in an error: FileError).
 std::string encodeExr(const Image& img, const ExrOptions& o, const std::string& path);
 std::string encodePng(const Image& img, const std::array<float, 3>& background, const std::string& path);
+
+/// Encodes and writes frames, keeping its memory (the channel planes, the 8-bit pixels, the
+/// file's bytes) from one call to the next: a sequence of frames (a turntable, a viewer) writes
+/// each without allocating or faulting in fresh pages. One thread at a time; the bytes returned
+/// stay valid until the next call.
+class ImageEncoder {
+public:
+    const std::string& exr(const Image& img, const ExrOptions& o, const std::string& path);
+    const std::string& png(const Image& img, const std::array<float, 3>& background, const std::string& path);
+    void writeExr(const std::string& path, const Image& img, const ExrOptions& o);
+    void writePng(const std::string& path, const Image& img, const std::array<float, 3>& background);
+
+private:
+    std::vector<float> mFloats;
+    std::vector<uint16_t> mHalves; ///< half bits
+    std::vector<uint8_t> mRgb8;
+    std::string mBytes;
+};
 
 /// What readExr returns: channel names, size, pixels (all channels, float) and attributes.
 struct ExrContents {

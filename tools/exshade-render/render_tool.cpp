@@ -358,6 +358,7 @@ int run(const Cli& given)
     // future's destructor when a render throws, so an image is never reused or freed under it
     std::array<renderer::Image, 2> images;
     std::future<double> writing; ///< the write in flight: the seconds it took
+    image::ImageEncoder encoder;  ///< its memory, reused frame to frame (one write in flight)
     std::optional<FrameReport> written; ///< its frame
     const auto finishWrite = [&] {
         if (!writing.valid()) return;
@@ -385,11 +386,11 @@ int run(const Cli& given)
         finishWrite(); // the previous frame's
         auto exr = exrOptionsFor(cli, cli.render, tf, st, cam, r.camera);
         const std::string preview = cli.preview.empty() ? "" : cli.turntable ? frameName(cli.preview, f) : cli.preview;
-        writing = std::async(std::launch::async, [&img, out = r.out, exr = std::move(exr), preview,
+        writing = std::async(std::launch::async, [&img, &encoder, out = r.out, exr = std::move(exr), preview,
                                                   background = cli.background] {
             Timer wt;
-            image::writeExr(out, img, exr);
-            if (!preview.empty()) image::writePng(preview, img, background);
+            encoder.writeExr(out, img, exr);
+            if (!preview.empty()) encoder.writePng(preview, img, background);
             return wt.seconds();
         });
         written = std::move(r);

@@ -166,11 +166,11 @@ Reply RenderService::perform(const Job& job)
             reply.renderSeconds = stats.seconds;
             if (q.exr) {
                 reply.type = "image/x-exr";
-                reply.body = image::encodeExr(mImage, tools::render::exrOptionsFor(q.cli, options, tf, st, q.cli.camera, camera),
-                                              "view.exr");
+                reply.body = mEncoder.exr(mImage, tools::render::exrOptionsFor(q.cli, options, tf, st, q.cli.camera, camera),
+                                       "view.exr");
             } else {
                 reply.type = "image/png";
-                reply.body = image::encodePng(mImage, q.cli.background, "view.png");
+                reply.body = mEncoder.png(mImage, q.cli.background, "view.png");
             }
             break;
         }

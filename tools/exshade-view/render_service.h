@@ -9,6 +9,7 @@
 // beyond `maxWaiting` waiting requests the answer is 503. Errors are replies, never exceptions: a
 // UsageError is a 400 with its one-line message, any other error a 500.
 #pragma once
+#include "image/image_io.h"
 #include "render/renderer.h"
 #include "tools/exshade-view/request.h"
 #include <condition_variable>
@@ -75,6 +76,7 @@ private:
     };
     std::vector<Built> mScenes;     ///< one per stack (worker thread only)
     exshade::render::Image mImage;  ///< reused frame to frame (worker thread only)
+    exshade::image::ImageEncoder mEncoder; ///< its encoding memory, likewise
     size_t mMaxWaiting;
     std::mutex mMutex;
     std::condition_variable mWake;
