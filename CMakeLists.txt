@@ -26,9 +26,7 @@ if(NOT DEFINED EXSHADE_F16C AND NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCES
 endif()
 option(EXSHADE_F16C "Use F16C instructions for the normal pack's half floats (default: when this machine has them)"
        ${EXSHADE_HOST_HAS_F16C})
-if(EXSHADE_F16C)
-  add_compile_options(-mf16c)
-endif()
+# (the sources that get -mf16c are named where they are built: lib/ and tests/)
 
 # Sanitizer and fuzzing builds (scripts/sanitize.sh, docs/FUZZING.md); both off by default, so the
 # normal build is unchanged. EXSHADE_SANITIZE instruments everything with ASan + UBSan;

@@ -33,8 +33,15 @@ endforeach()
 exshade_library(render SOURCES render/camera.cpp render/renderer.cpp render/pick.cpp
                                render/scene/transfer_function.cpp render/scene/occupancy.cpp render/scene/density_bricks.cpp
                                render/scene/leaf_map.cpp render/scene/normal_pack.cpp render/scene/scene.cpp
-                               render/integrate/march_one_level.cpp ${EXSHADE_EXAGGERATED_MARCHERS}
+                               render/integrate/march_none.cpp render/integrate/march_one_level.cpp ${EXSHADE_EXAGGERATED_MARCHERS}
                 DEPS exshade_shading exshade_stack exshade_image nlohmann_json::nlohmann_json)
+# F16C (EXSHADE_F16C) only where half floats are widened or narrowed in a hot loop: the marchers
+# that read the normal pack, the pack's build, the EXR writer. Not everywhere: -mf16c implies
+# AVX, and AVX's code for the unshaded marcher took 1.10x SSE2's time (tests/bench/ab_frame.sh)
+if(EXSHADE_F16C)
+  set_source_files_properties(render/integrate/march_one_level.cpp ${EXSHADE_EXAGGERATED_MARCHERS}
+                              render/scene/normal_pack.cpp image/image_io.cpp PROPERTIES COMPILE_OPTIONS -mf16c)
+endif()
 # MPI: the world a tool runs in, the distributed prep and render (MPI initialised only under mpirun)
 exshade_library(distributed SOURCES distributed/world.cpp distributed/prep.cpp distributed/composite.cpp distributed/render.cpp
                 DEPS exshade_render exshade_stack MPI::MPI_CXX)

@@ -51,10 +51,13 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 mkdir -p build-fuzz/findings build-fuzz/logs build-fuzz/corpus
 NICE=()
 [[ "$MODE" == "--long" || "$MODE" == "--runs" ]] && NICE=(nice -n 19)
-status=0
-summary="| harness | seconds | executions | findings | peak RSS (MB) | slow units (>= 10 s wall) |
-|---|---|---|---|---|---|"
-for h in "${HARNESSES[@]}"; do
+# --ci runs the harnesses EXSHADE_FUZZ_JOBS at a time (default 2: one a core, each harness on
+# one core as when they ran one after the other); the campaigns one at a time
+if [[ "$MODE" == "--ci" ]]; then JOBS=${EXSHADE_FUZZ_JOBS:-2}; else JOBS=${EXSHADE_FUZZ_JOBS:-1}; fi
+rm -f build-fuzz/logs/*.row build-fuzz/logs/*.failed
+# one harness's rounds; its summary row goes to build-fuzz/logs/HARNESS.row, a failure to .failed
+run_harness() {
+  local h=$1
   corpus=build-fuzz/corpus/$h
   mkdir -p "$corpus"
   log=build-fuzz/logs/$h${MODE#--}.log
@@ -124,12 +127,25 @@ for h in "${HARNESSES[@]}"; do
   slow="$slow, $underload slow only under load"
   found=$((after - before))
   if ((rc != 0 || found > 0)); then
-    status=1
+    : >build-fuzz/logs/"$h".failed
     echo "fuzz: $h FAILED (exit $rc, $found new finding(s) in build-fuzz/findings/, log $log)" >&2
     tail -40 "$log" >&2
   fi
+  echo "| $h | $spent | $execs | $found | $rss | $slow |" >build-fuzz/logs/"$h".row
+}
+for h in "${HARNESSES[@]}"; do
+  while (($(jobs -rp | wc -l) >= JOBS)); do wait -n || true; done
+  run_harness "$h" &
+done
+wait
+status=0
+summary="| harness | seconds | executions | findings | peak RSS (MB) | slow units (>= 10 s wall) |
+|---|---|---|---|---|---|"
+for h in "${HARNESSES[@]}"; do
+  [[ -f build-fuzz/logs/$h.row ]] || { echo "fuzz: $h did not finish (no summary row)" >&2; status=1; continue; }
+  [[ -f build-fuzz/logs/$h.failed ]] && status=1
   summary+="
-| $h | $spent | $execs | $found | $rss | $slow |"
+$(cat build-fuzz/logs/"$h".row)"
 done
 echo "$summary" | tee build-fuzz/summary.md
 exit $status

@@ -1,13 +1,13 @@
 // exshade tests: the distributed prep and render under mpirun (distributed/prep.h, render.h), on
 // this one machine (--oversubscribe, as root in CI --allow-run-as-root).
-// Prep: at 1, 2, 3 and 4 ranks, on an analytic
+// Prep: at 1, 2, 3 and 4 ranks (1 and 3 under ASan: rankCounts), on an analytic
 // scene whose k-d parts cut through its surface and on Colin27, the partitioned stack reads as
 // the one-process stack at --coarse-bound 0 bit for bit (density and every level); more parts
 // than ranks too. A rank that fails (rank 1 alone is given a memory limit its parts exceed)
 // stops every rank: exit status 1, one error line naming the rank and the problem, no manifest
 // and no parts folder; a missing input fails on rank 0 alike. Without mpirun --parts runs the
 // same path in one process.
-// Render: at 1 to 4 ranks, on the same scenes in 4 and 5 parts, and on sparse blobs in cubes most
+// Render: at 1 to 4 ranks (as above), on the same scenes in 4 and 5 parts, and on sparse blobs in cubes most
 // of which hold nothing, from two views, the EXR (colour,
 // term layers, depth and normals) is the one-process render's to float rounding with
 // --termination 1, and with the default termination within the bounds docs/SCALING.md states,
@@ -27,6 +27,7 @@
 #include <cmath>
 #include <filesystem>
 #include <sstream>
+#include <vector>
 
 using namespace exshade;
 namespace fs = std::filesystem;
@@ -66,6 +67,17 @@ int errorLines(const std::string& s, const std::string& prefix)
     return n;
 }
 
+/// The rank counts a case runs at: 1 to 4; under AddressSanitizer, where each run takes ten
+/// times as long, 1 and 3 (the one-rank case and an uneven split; the release suite runs all four).
+std::vector<int> rankCounts()
+{
+#if defined(__SANITIZE_ADDRESS__)
+    return {1, 3};
+#else
+    return {1, 2, 3, 4};
+#endif
+}
+
 void expectSameStack(const std::string& a, const std::string& b, const std::string& what)
 {
     const stack::Stack x = stack::readStack(a), y = stack::readStack(b);
@@ -82,7 +94,7 @@ void expectSameAcrossRanks(const std::string& input, const std::string& name)
     const std::string whole = dir() + "/" + name + "-whole.vdb";
     std::string log;
     ASSERT_EQ(tst::run(tst::bin("exshade-prep") + " " + input + " -o " + whole + " --coarse-bound 0 --quiet", &log), 0) << log;
-    for (const int ranks : {1, 2, 3, 4}) {
+    for (const int ranks : rankCounts()) {
         const std::string out = dir() + "/" + name + "-" + std::to_string(ranks) + ".vdb";
         ASSERT_EQ(tst::run(mpirun(ranks) + tst::bin("exshade-prep") + " " + input + " -o " + out, &log), 0) << log;
         EXPECT_NE(log.find("(" + std::to_string(ranks) + " parts in " + stack::partsFolderName(out) + "/, " +
@@ -245,7 +257,7 @@ void expectRenderAcrossRanks(const std::string& input, const std::string& name, 
         const std::string one = dir() + "/" + name + "-one.exr";
         ASSERT_EQ(tst::run(tst::bin("exshade-render") + " " + m + " -o " + one + exact + " --quiet", &log), 0) << log;
         const auto o = image::readExr(one);
-        for (const int ranks : {1, 2, 3, 4}) {
+        for (const int ranks : rankCounts()) {
             const std::string what = name + ", " + std::to_string(ranks) + " rank(s)" + view;
             const std::string out = dir() + "/" + name + "-" + std::to_string(ranks) + ".exr";
             ASSERT_EQ(tst::run(mpirun(ranks) + tst::bin("exshade-render") + " " + m + " -o " + out + exact + " --quiet", &log), 0) << log;
