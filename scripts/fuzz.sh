@@ -54,6 +54,7 @@ NICE=()
 # --ci runs the harnesses EXSHADE_FUZZ_JOBS at a time (default 2: one a core, each harness on
 # one core as when they ran one after the other); the campaigns one at a time
 if [[ "$MODE" == "--ci" ]]; then JOBS=${EXSHADE_FUZZ_JOBS:-2}; else JOBS=${EXSHADE_FUZZ_JOBS:-1}; fi
+[[ "$JOBS" =~ ^[1-9][0-9]*$ ]] || { echo "fuzz.sh: EXSHADE_FUZZ_JOBS must be a whole number >= 1 (got '$JOBS')" >&2; exit 2; }
 rm -f build-fuzz/logs/*.row build-fuzz/logs/*.failed
 # one harness's rounds; its summary row goes to build-fuzz/logs/HARNESS.row, a failure to .failed
 run_harness() {

@@ -29,8 +29,9 @@ exshade_test(test_render exshade_render OpenImageIO::OpenImageIO)
 target_sources(test_render PRIVATE test_shading.cpp) # two translation units, compiled in parallel
 exshade_test(test_marcher exshade_render)
 target_sources(test_marcher PRIVATE test_scene_build.cpp)
-if(EXSHADE_F16C) # its NormalPack tests check F16C's widening against the portable one
-  set_source_files_properties(test_scene_build.cpp PROPERTIES COMPILE_OPTIONS -mf16c)
+if(EXSHADE_F16C) # the NormalPack tests check F16C's widening against the portable one; the
+  # exaggerated shader's tests and the NanoVDB benchmark run it as the renderer does
+  set_source_files_properties(test_scene_build.cpp test_shading.cpp bench/bench_nanovdb.cpp PROPERTIES COMPILE_OPTIONS -mf16c)
 endif()
 exshade_test(test_render_cli exshade_render)
 add_dependencies(test_render_cli exshade-prep exshade-render exshade-scenes)

@@ -71,8 +71,14 @@ int errorLines(const std::string& s, const std::string& prefix)
 /// times as long, 1 and 3 (the one-rank case and an uneven split; the release suite runs all four).
 std::vector<int> rankCounts()
 {
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) // GCC's mark; clang's is __has_feature
     return {1, 3};
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+    return {1, 3};
+#else
+    return {1, 2, 3, 4};
+#endif
 #else
     return {1, 2, 3, 4};
 #endif

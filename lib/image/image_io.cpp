@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <type_traits>
 #include <fstream>
@@ -66,22 +67,39 @@ struct PngSink {
 void encodePngRgb8(int width, int height, const uint8_t* px, std::string& out, const std::string& context)
 {
     out.clear();
-    PngSink sink{&out, {0}};
+    // on the heap: libpng's error function writes the message between setjmp and the jump, which
+    // an automatic object of this frame may not see (C's setjmp rules)
+    const auto sink = std::make_unique<PngSink>(PngSink{&out, {0}});
     const auto onError = [](png_structp png, png_const_charp message) {
         auto* s = static_cast<PngSink*>(png_get_error_ptr(png));
         std::snprintf(s->message, sizeof s->message, "%s", message ? message : "libpng failed");
         png_longjmp(png, 1);
     };
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, onError, [](png_structp, png_const_charp) {});
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, sink.get(), onError, [](png_structp, png_const_charp) {});
     if (!png) throw FileError(context, "cannot write PNG: libpng could not start");
     png_infop info = png_create_info_struct(png);
-    // (nothing between here and the jumps needs a destructor; png and info are not changed after)
-    if (!info || setjmp(png_jmpbuf(png))) {
+    if (!info) {
+        png_destroy_write_struct(&png, nullptr);
+        throw FileError(context, "cannot write PNG: libpng could not start");
+    }
+    // the frames the jump leaves are libpng's and the callbacks below, none with a destructor to
+    // run (an exception may not cross them: the write callback turns one into png_error); png
+    // and info are not changed after setjmp
+    if (setjmp(png_jmpbuf(png))) {
         png_destroy_write_struct(&png, &info);
-        throw FileError(context, std::string("cannot write PNG: ") + (sink.message[0] ? sink.message : "libpng failed"));
+        throw FileError(context, std::string("cannot write PNG: ") + (sink->message[0] ? sink->message : "libpng failed"));
     }
     png_set_write_fn(
-        png, &sink, [](png_structp p, png_bytep data, size_t n) { static_cast<PngSink*>(png_get_io_ptr(p))->out->append(reinterpret_cast<const char*>(data), n); },
+        png, sink.get(),
+        [](png_structp p, png_bytep data, size_t n) {
+            bool appended = false;
+            try {
+                static_cast<PngSink*>(png_get_io_ptr(p))->out->append(reinterpret_cast<const char*>(data), n);
+                appended = true;
+            } catch (...) {
+            }
+            if (!appended) png_error(p, "out of memory for the file's bytes");
+        },
         [](png_structp) {});
     png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
@@ -201,8 +219,8 @@ uint32_t bitsOf(float x) { uint32_t b; std::memcpy(&b, &x, sizeof b); return b; 
 /// The thresholds (and +inf after them), and where to start counting them for x in [2^-13, 1):
 /// floats there fall in buckets of 1/256 of an octave (their exponent and top 8 mantissa bits),
 /// and start[b] is the count of thresholds at or below bucket b's lowest float. A bucket is at
-/// least 4x narrower than the thresholds' spacing in it (0.0003 apart in sRGB's linear segment,
-/// 0.004 and more from x = 0.25 up), so it holds at most one: one compare finishes.
+/// least 3x narrower than the thresholds' spacing in it (3.06x at the narrowest, in [0.5, 1); 20x
+/// and more in sRGB's linear segment), so it holds at most one: one compare finishes.
 struct SrgbTable {
     static constexpr float kLow = 0x1p-13f; ///< below it every code is 0 (t[0] is about 1.5e-4)
     static constexpr int kShift = 15;        ///< 23 mantissa bits less the 8 a bucket keeps

@@ -30,8 +30,9 @@ std::string encodePng(const Image& img, const std::array<float, 3>& background, 
 
 /// Encodes and writes frames, keeping its memory (the channel planes, the 8-bit pixels, the
 /// file's bytes) from one call to the next: a sequence of frames (a turntable, a viewer) writes
-/// each without allocating or faulting in fresh pages. One thread at a time; the bytes returned
-/// stay valid until the next call.
+/// each without allocating those buffers again or faulting in fresh pages for them (libpng's,
+/// zlib's and OpenEXR's own state is still made per frame). One thread at a time; the bytes
+/// returned stay valid until the next call.
 class ImageEncoder {
 public:
     const std::string& exr(const Image& img, const ExrOptions& o, const std::string& path);

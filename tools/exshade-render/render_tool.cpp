@@ -355,10 +355,11 @@ int run(const Cli& given)
 
     // frame f renders into images[f % 2] while frame f - 1 is written from the other one; the
     // write in flight is waited for (its error rethrown) before the next one starts, and by the
-    // future's destructor when a render throws, so an image is never reused or freed under it
+    // future's destructor when a render throws, so an image (or the encoder, declared before the
+    // future so it outlives it) is never reused or freed under it
     std::array<renderer::Image, 2> images;
+    image::ImageEncoder encoder;  ///< the writes' memory, reused frame to frame (one write in flight)
     std::future<double> writing; ///< the write in flight: the seconds it took
-    image::ImageEncoder encoder;  ///< its memory, reused frame to frame (one write in flight)
     std::optional<FrameReport> written; ///< its frame
     const auto finishWrite = [&] {
         if (!writing.valid()) return;

@@ -49,7 +49,7 @@ void marchModel(const FrameJob& job, FrameStats& stats, Progress& bar)
     marchWalk<S, false>(job, stats, bar);
 }
 
-void marchNone(const FrameJob& job, FrameStats& stats, Progress& bar);                 // march_one_level.cpp
+void marchNone(const FrameJob& job, FrameStats& stats, Progress& bar);                 // march_none.cpp
 void marchLit(const FrameJob& job, FrameStats& stats, Progress& bar);                  // march_one_level.cpp
 void marchToon(const FrameJob& job, FrameStats& stats, Progress& bar);                 // march_one_level.cpp
 template<int L> void marchExaggerated(const FrameJob& job, FrameStats& stats, Progress& bar); // march_exaggerated.cpp.in
