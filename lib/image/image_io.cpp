@@ -175,7 +175,6 @@ void channelPlanes(const Image& img, const ExrOptions& o, int nc, std::vector<T>
         for (int j = 0; j < img.termCount; ++j)
             for (int k = 0; k < 3; ++k) copy(img.terms.data() + size_t(j) * n * 3 + k, 3);
     }
-    (void)nc;
 }
 
 } // namespace
